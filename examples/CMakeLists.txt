@@ -1,0 +1,9 @@
+# One executable per examples/<stem>.cpp, named wetdem_<stem>.
+
+file(GLOB WETDEM_EXAMPLE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+
+foreach(source IN LISTS WETDEM_EXAMPLE_SOURCES)
+  get_filename_component(stem "${source}" NAME_WLE)
+  add_executable(wetdem_${stem} "${source}")
+  target_link_libraries(wetdem_${stem} PRIVATE wetdem::wetdem wetdem_warnings)
+endforeach()

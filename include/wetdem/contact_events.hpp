@@ -1,0 +1,28 @@
+#pragma once
+/// \file contact_events.hpp
+/// A list of the bridge events of one step, in the order the contacts were evaluated (which is the
+/// deterministic order of the contact list, independent of how particles are stored).
+
+#include <vector>
+
+#include "contact.hpp"
+
+namespace wetdem {
+
+template <class T> class ContactEvents {
+public:
+  void formed(Index contact, T volume) { events_.push_back({contact, EventKind::formed, volume}); }
+  void ruptured(Index contact, T volume) {
+    events_.push_back({contact, EventKind::ruptured, volume});
+  }
+  void clear() { events_.clear(); }
+  const std::vector<ContactEvent<T>>& events() const { return events_; }
+  std::size_t size() const { return events_.size(); }
+  auto begin() const { return events_.begin(); }
+  auto end() const { return events_.end(); }
+
+private:
+  std::vector<ContactEvent<T>> events_;
+};
+
+} // namespace wetdem

@@ -1,0 +1,185 @@
+#pragma once
+/// \file contact_model.hpp
+/// Composes contact laws at compile time: ContactModel<LinearViscoelastic<>, SlidingFriction<>>.
+///
+/// A law is any class with
+///   - `using scalar = T;` and `using state_type = ...;` (NoState when it keeps no history),
+///   - `void touching(const Contact<T>&, state_type&, ContactForce<T>&, Rec&) const`, called while
+///     the surfaces overlap,
+/// and optionally
+///   - `void apart(const Contact<T>&, state_type&, ContactForce<T>&, Rec&) const`, called for a
+///     listed pair whose surfaces do not touch but which some law of the model holds bonded,
+///   - `static bool bonded(const state_type&)`: true while the law needs the pair evaluated
+///   although
+///     the surfaces do not touch (a capillary bridge). Bonded pairs are never dropped from lists.
+///   - `static void release(state_type&)`: called instead of apart() for an unbonded pair that does
+///     not touch (the friction spring is cleared here),
+///   - `static constexpr bool reads_normal_force = true;` when it reads the normal force that the
+///     laws before it produced (friction): such a law may not come first,
+///   - `T reach() const`: the law also acts across gaps up to this width [m] without bonding (a
+///     lubrication force, say); apart() is then called for such pairs too, and lists cover it.
+/// Laws are evaluated in the order listed. A law absent from the model costs nothing: the model's
+/// per-contact state is the tuple of its laws' states, and a model whose laws keep no state has an
+/// empty state that contact lists do not store at all.
+
+#include <algorithm>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+
+#include "contact.hpp"
+
+namespace wetdem {
+
+namespace detail {
+
+template <class L, class = void> struct has_apart : std::false_type {};
+template <class L>
+struct has_apart<L, std::void_t<decltype(std::declval<const L&>().apart(
+                        std::declval<const Contact<typename L::scalar>&>(),
+                        std::declval<typename L::state_type&>(),
+                        std::declval<ContactForce<typename L::scalar>&>(),
+                        std::declval<EventRecorder<NoEvents>&>()))>> : std::true_type {};
+
+template <class L, class = void> struct has_bonded : std::false_type {};
+template <class L>
+struct has_bonded<L,
+                  std::void_t<decltype(L::bonded(std::declval<const typename L::state_type&>()))>>
+    : std::true_type {};
+
+template <class L, class = void> struct has_release : std::false_type {};
+template <class L>
+struct has_release<L, std::void_t<decltype(L::release(std::declval<typename L::state_type&>()))>>
+    : std::true_type {};
+
+template <class L, class = void> struct has_reach : std::false_type {};
+template <class L>
+struct has_reach<L, std::void_t<decltype(std::declval<const L&>().reach())>> : std::true_type {};
+
+template <class L, class = void> struct reads_normal : std::false_type {};
+template <class L>
+struct reads_normal<L, std::enable_if_t<L::reads_normal_force>> : std::true_type {};
+
+template <class First, class...> struct first_of { using type = First; };
+
+template <class L, class... Ls> struct index_of;
+template <class L, class... Ls> struct index_of<L, L, Ls...> {
+  static constexpr std::size_t value = 0;
+};
+template <class L, class M, class... Ls> struct index_of<L, M, Ls...> {
+  static constexpr std::size_t value = 1 + index_of<L, Ls...>::value;
+};
+
+} // namespace detail
+
+template <class... Laws> class ContactModel {
+  static_assert(sizeof...(Laws) > 0, "ContactModel needs at least one law");
+
+public:
+  using scalar = typename detail::first_of<Laws...>::type::scalar;
+  static_assert((std::is_same_v<scalar, typename Laws::scalar> && ...),
+                "all laws of a ContactModel must use the same scalar type");
+  static_assert(!detail::reads_normal<typename detail::first_of<Laws...>::type>::value,
+                "a law that reads the normal force (friction) must follow a normal-force law");
+  using T = scalar;
+  using state_type = std::tuple<typename Laws::state_type...>;
+
+  /// True when no law keeps per-contact history: contact lists then store no state at all.
+  static constexpr bool stateless = std::is_empty_v<state_type>;
+  /// Bytes of history per contact (0 for a stateless model).
+  static constexpr std::size_t state_bytes = stateless ? 0 : sizeof(state_type);
+  /// True when some law can hold a pair together beyond touching (bridges).
+  static constexpr bool can_bond = (detail::has_bonded<Laws>::value || ...);
+  /// True when some law acts across gaps without bonding (see reach()).
+  static constexpr bool has_reach = (detail::has_reach<Laws>::value || ...);
+  /// True when some law produces tangential force (torques are then applied).
+  static constexpr bool has_tangential = (detail::reads_normal<Laws>::value || ...);
+
+  ContactModel() = default;
+  explicit ContactModel(Laws... laws) : laws_(std::move(laws)...) {}
+
+  template <std::size_t I> const auto& law() const { return std::get<I>(laws_); }
+  template <class L> const L& get() const { return std::get<L>(laws_); }
+  /// The part of a contact's state that law L owns.
+  template <class L> static auto& state_of(state_type& s) {
+    return std::get<detail::index_of<L, Laws...>::value>(s);
+  }
+  template <class L> static const auto& state_of(const state_type& s) {
+    return std::get<detail::index_of<L, Laws...>::value>(s);
+  }
+
+  /// Widest gap [m] across which some law acts without bonding (0 for contact-only laws).
+  T reach() const {
+    if constexpr (!has_reach) {
+      return T(0);
+    } else {
+      T r = T(0);
+      each_law([&](const auto& law) {
+        using L = std::decay_t<decltype(law)>;
+        if constexpr (detail::has_reach<L>::value)
+          r = std::max(r, T(law.reach()));
+      });
+      return r;
+    }
+  }
+
+  /// Evaluates every law on one contact, accumulating into f.
+  template <class Rec>
+  void evaluate(const Contact<T>& c, state_type& s, ContactForce<T>& f, Rec& rec) const {
+    if (c.touching())
+      each([&](const auto& law, auto& st) { law.touching(c, st, f, rec); }, s);
+    else
+      each(
+          [&](const auto& law, auto& st) {
+            using L = std::decay_t<decltype(law)>;
+            if constexpr (detail::has_apart<L>::value)
+              law.apart(c, st, f, rec);
+          },
+          s);
+  }
+
+  /// Whether some law holds this contact bonded (it must be evaluated, and kept listed).
+  static bool bonded(const state_type& s) {
+    if constexpr (!can_bond) {
+      return false;
+    } else {
+      return bonded_impl(s, std::index_sequence_for<Laws...>{});
+    }
+  }
+
+  /// Clears the history of an unbonded contact whose surfaces do not touch.
+  static void release(state_type& s) { release_impl(s, std::index_sequence_for<Laws...>{}); }
+
+private:
+  template <class F, std::size_t... I>
+  void each_impl(F&& fn, state_type& s, std::index_sequence<I...>) const {
+    (fn(std::get<I>(laws_), std::get<I>(s)), ...);
+  }
+  template <class F> void each(F&& fn, state_type& s) const {
+    each_impl(fn, s, std::index_sequence_for<Laws...>{});
+  }
+  template <class F> void each_law(F&& fn) const {
+    std::apply([&](const auto&... law) { (fn(law), ...); }, laws_);
+  }
+  template <std::size_t... I>
+  static bool bonded_impl(const state_type& s, std::index_sequence<I...>) {
+    return (bonded_one<Laws>(std::get<I>(s)) || ...);
+  }
+  template <class L> static bool bonded_one(const typename L::state_type& st) {
+    if constexpr (detail::has_bonded<L>::value)
+      return L::bonded(st);
+    else
+      return false;
+  }
+  template <std::size_t... I> static void release_impl(state_type& s, std::index_sequence<I...>) {
+    (release_one<Laws>(std::get<I>(s)), ...);
+  }
+  template <class L> static void release_one(typename L::state_type& st) {
+    if constexpr (detail::has_release<L>::value)
+      L::release(st);
+  }
+
+  std::tuple<Laws...> laws_;
+};
+
+} // namespace wetdem

@@ -1,0 +1,239 @@
+#pragma once
+/// \file neighbor_list.hpp
+/// Contact detection: a cell list finds, in O(N), all pairs closer than r_i + r_j + skin; the
+/// neighbour list keeps them (and their contact history) until some particle has moved more than
+/// skin/2, then is rebuilt. History survives every rebuild, and a pair that a law holds bonded (a
+/// capillary bridge) stays listed until it ruptures, however far apart the pair has moved.
+///
+/// Pair order is cell by cell and, inside a cell, by particle id; each pair is stored with the
+/// lower id first. Both depend only on positions and ids, so forces are summed in the same order
+/// whatever the storage order of the particles.
+
+#include <limits>
+#include <vector>
+
+#include "box.hpp"
+#include "config.hpp"
+#include "detail/cell_grid.hpp"
+#include "detail/state_store.hpp"
+#include "detail/validate.hpp"
+#include "particles.hpp"
+
+namespace wetdem {
+
+/// A candidate pair for the list: storage indices of both particles and the partner's image.
+struct PairCandidate {
+  Index i, j;
+  ImageCode image;
+};
+
+/// Listed pairs with their history. Arrays are public for kernels and user loops.
+template <class State> struct PairList {
+  std::vector<Index> i, j;         ///< storage indices, id[i] < id[j]
+  std::vector<ImageCode> image;    ///< which image of j interacts with i
+  detail::StateStore<State> state; ///< per-pair history (nothing for stateless models)
+
+  std::size_t size() const { return i.size(); }
+  void clear() {
+    i.clear();
+    j.clear();
+    image.clear();
+    state.clear();
+  }
+  void push(Index a, Index b, ImageCode c, const State& s) {
+    i.push_back(a);
+    j.push_back(b);
+    image.push_back(c);
+    state.push_back(s);
+  }
+  void swap(PairList& o) {
+    i.swap(o.i);
+    j.swap(o.j);
+    image.swap(o.image);
+    state.swap(o.state);
+  }
+};
+
+template <class Model, class Domain = Box<typename Model::scalar>> class NeighborList {
+public:
+  using T = typename Model::scalar;
+  using state_type = typename Model::state_type;
+  using list_type = PairList<state_type>;
+
+  /// skin [m]: margin of travel before a rebuild is needed; > 0. reach [m]: widest gap across
+  /// which the model acts without bonding (ContactModel::reach()), >= 0. Pairs closer than
+  /// r_i + r_j + reach + skin are listed.
+  explicit NeighborList(T skin, T reach = T(0)) : skin_(skin), reach_(reach) {
+    detail::require_positive("skin", skin);
+    detail::require_non_negative("reach", reach);
+  }
+
+  T skin() const { return skin_; }
+  T reach() const { return reach_; }
+  list_type& pairs() { return list_; }
+  const list_type& pairs() const { return list_; }
+  /// Particles in the traversal order of the last rebuild (cell by cell, by id in a cell).
+  const std::vector<Index>& order() const { return grid_.order(); }
+  std::size_t rebuilds() const { return rebuilds_; }
+
+  /// True when the list may miss a pair: some particle moved more than skin/2 since the last
+  /// rebuild (minus `extra_travel`, how far walls moved), or the particle count changed.
+  bool needs_rebuild(const Particles<T>& p, T extra_travel = T(0)) const {
+    if (p.size() != reference_.size())
+      return true;
+    const T limit = T(0.5) * skin_ - extra_travel;
+    if (limit <= T(0))
+      return true;
+    const T limit2 = limit * limit;
+    for (std::size_t k = 0; k < p.size(); ++k)
+      if ((p.x[k] - reference_[k]).squaredNorm() > limit2)
+        return true;
+    return false;
+  }
+
+  /// Wraps periodic positions, bins particles and rebuilds the list, carrying history over.
+  void rebuild(Particles<T>& p, const Domain& dom) {
+    dom.wrap(p);
+    const T cutoff = T(2) * p.max_radius() + reach_ + skin_;
+    grid_.build(p.x, p.id, cutoff, dom);
+    find_candidates(p, dom);
+    assign(p, dom, candidates_);
+    reference_ = p.x;
+    ++rebuilds_;
+  }
+
+  /// Replaces the list by `candidates` (from any search, e.g. a user's own), carrying the history
+  /// of pairs that stay and keeping every bonded pair that the candidates miss. Candidates must be
+  /// unique unordered pairs; their orientation is normalised to id[i] < id[j] here.
+  void assign(const Particles<T>& p, const Domain& dom, const std::vector<PairCandidate>& cand) {
+    old_.swap(list_);
+    list_.clear();
+    if constexpr (Model::stateless) {
+      for (const auto& c : cand)
+        push_oriented(p, dom, c, state_type{});
+    } else {
+      index_old(p.size());
+      for (const auto& c : cand) {
+        const bool flip = p.id[c.i] > p.id[c.j];
+        const Index a = flip ? c.j : c.i, b = flip ? c.i : c.j;
+        push_oriented(p, dom, c, carried(a, b));
+      }
+      for (std::size_t k = 0; k < old_.size(); ++k)
+        if (!matched_[k] && Model::bonded(old_.state[k]))
+          list_.push(old_.i[k], old_.j[k], dom.nearest_image(p.x[old_.i[k]], p.x[old_.j[k]]),
+                     old_.state[k]);
+    }
+    old_.clear();
+  }
+
+  /// Follows a storage permutation of the particles (slot k now holds old slot order[k]).
+  void permute(const std::vector<Index>& order) {
+    std::vector<Index> where(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k)
+      where[order[k]] = Index(k);
+    for (auto& a : list_.i)
+      a = where[a];
+    for (auto& b : list_.j)
+      b = where[b];
+    std::vector<Vec3<T>> ref(reference_.size());
+    for (std::size_t k = 0; k < order.size() && k < ref.size(); ++k)
+      ref[k] = reference_[order[k]];
+    reference_.swap(ref);
+  }
+
+private:
+  static ImageCode inverse(ImageCode c) { return ImageCode(8 - c); }
+
+  void push_oriented(const Particles<T>& p, const Domain& dom, const PairCandidate& c,
+                     const state_type& s) {
+    (void)dom;
+    if (p.id[c.i] < p.id[c.j])
+      list_.push(c.i, c.j, c.image, s);
+    else
+      list_.push(c.j, c.i, inverse(c.image), s);
+  }
+
+  void index_old(std::size_t n) {
+    constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+    head_.assign(n, none);
+    next_.resize(old_.size());
+    matched_.assign(old_.size(), 0);
+    for (std::size_t k = old_.size(); k-- > 0;) {
+      next_[k] = head_[old_.i[k]];
+      head_[old_.i[k]] = k;
+    }
+  }
+
+  state_type carried(Index a, Index b) {
+    constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+    for (std::size_t k = head_[a]; k != none; k = next_[k])
+      if (old_.j[k] == b) {
+        matched_[k] = 1;
+        return old_.state[k];
+      }
+    return state_type{};
+  }
+
+  void find_candidates(const Particles<T>& p, const Domain& dom) {
+    candidates_.clear();
+    const auto& dims = grid_.dims();
+    for (int cz = 0; cz < dims[2]; ++cz)
+      for (int cy = 0; cy < dims[1]; ++cy)
+        for (int cx = 0; cx < dims[0]; ++cx)
+          scan_cell(p, dom, cx, cy, cz);
+  }
+
+  /// Pairs of cell (cx, cy, cz) with itself and with the 13 cells of its forward half-stencil.
+  void scan_cell(const Particles<T>& p, const Domain& dom, int cx, int cy, int cz) {
+    const auto& dims = grid_.dims();
+    const std::size_t c = cx + std::size_t(dims[0]) * (cy + std::size_t(dims[1]) * cz);
+    for (int dz = 0; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (dz == 0 && (dy < 0 || (dy == 0 && dx < 0)))
+            continue;
+          int k[3] = {cx + dx, cy + dy, cz + dz}, s[2] = {0, 0};
+          bool outside = false;
+          for (int d = 0; d < 3; ++d) {
+            if (k[d] >= 0 && k[d] < dims[d])
+              continue;
+            if (d < 2 && grid_.periodic(d)) {
+              s[d] = k[d] < 0 ? -1 : 1;
+              k[d] -= s[d] * dims[d];
+            } else {
+              outside = true;
+            }
+          }
+          if (outside || (dims[0] == 1 && dx != 0) || (dims[1] == 1 && dy != 0))
+            continue;
+          const std::size_t nc = k[0] + std::size_t(dims[0]) * (k[1] + std::size_t(dims[1]) * k[2]);
+          pair_cells(p, dom, c, nc, Box<T>::code(s[0], s[1]));
+        }
+  }
+
+  void pair_cells(const Particles<T>& p, const Domain& dom, std::size_t c, std::size_t nc,
+                  ImageCode code) {
+    const auto& ord = grid_.order();
+    for (std::size_t u = grid_.begin(c); u < grid_.end(c); ++u) {
+      const Index a = ord[u];
+      const std::size_t first = nc == c ? u + 1 : grid_.begin(nc);
+      for (std::size_t q = first; q < grid_.end(nc); ++q) {
+        const Index b = ord[q];
+        const T reach = p.r[a] + p.r[b] + reach_ + skin_;
+        if ((dom.image_position(code, p.x[b]) - p.x[a]).squaredNorm() < reach * reach)
+          candidates_.push_back({a, b, code});
+      }
+    }
+  }
+
+  T skin_, reach_;
+  list_type list_, old_;
+  detail::CellGrid<T> grid_;
+  std::vector<PairCandidate> candidates_;
+  std::vector<Vec3<T>> reference_;
+  std::vector<std::size_t> head_, next_;
+  std::vector<char> matched_;
+  std::size_t rebuilds_ = 0;
+};
+
+} // namespace wetdem

@@ -1,0 +1,72 @@
+#pragma once
+/// \file pair_forces.hpp
+/// Contact-law evaluation over a pair list: the per-contact loop of every step.
+
+#include <cmath>
+
+#include "contact.hpp"
+#include "neighbor_list.hpp"
+#include "particles.hpp"
+
+namespace wetdem {
+
+/// Geometry and kinematics of the pair (i, image of j). The contact point sits in the middle of
+/// the overlap, at lever arms a_i = r_i - delta/2 and a_j = r_j - delta/2 with a_i + a_j equal to
+/// the centre distance, which makes contact torques conserve angular momentum exactly.
+template <class T, class Domain>
+Contact<T> pair_contact(const Particles<T>& p, const Domain& dom, Index i, Index j, ImageCode code,
+                        const Vec3<T>& d, T dist2, T dt) {
+  Contact<T> c;
+  const T dist = std::sqrt(dist2);
+  const T rsum = p.r[i] + p.r[j];
+  // Coincident centres have no normal; a fixed one keeps the push finite and deterministic.
+  c.n = dist > T(0) ? Vec3<T>(d / dist) : Vec3<T>(T(0), T(0), T(1));
+  c.overlap = rsum - dist;
+  const T ai = p.r[i] - T(0.5) * c.overlap, aj = p.r[j] - T(0.5) * c.overlap;
+  const Vec3<T> vj = dom.image_vector(code, p.v[j]);
+  const Vec3<T> wj = dom.image_vector(code, p.w[j]);
+  c.vrel = p.v[i] - vj + (ai * p.w[i] + aj * wj).cross(c.n);
+  c.vn = c.vrel.dot(c.n);
+  c.r_i = p.r[i];
+  c.r_j = p.r[j];
+  c.dt = dt;
+  c.wall = false;
+  return c;
+}
+
+/// Evaluates `model` on every listed pair and adds the forces and torques to the particles.
+/// Events (bridge formation and rupture) go to `sink`, tagged with the pair's slot in the list.
+template <class Model, class T, class Domain, class Sink>
+void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model::state_type>& list,
+                    const Domain& dom, T dt, Sink& sink) {
+  const std::size_t n = list.size();
+  const T reach = model.reach();
+  for (std::size_t k = 0; k < n; ++k) {
+    const Index i = list.i[k], j = list.j[k];
+    const ImageCode code = list.image[k];
+    auto& s = list.state[k];
+    const Vec3<T> d = dom.image_position(code, p.x[j]) - p.x[i];
+    const T dist2 = d.squaredNorm();
+    T act = p.r[i] + p.r[j];
+    if constexpr (Model::has_reach)
+      act += reach;
+    if (dist2 >= act * act && !Model::bonded(s)) {
+      Model::release(s);
+      continue;
+    }
+    const Contact<T> c = pair_contact(p, dom, i, j, code, d, dist2, dt);
+    ContactForce<T> f;
+    EventRecorder<Sink> rec{sink, Index(k)};
+    model.evaluate(c, s, f, rec);
+    const Vec3<T> F = f.tangential - f.normal * c.n;
+    p.f[i] += F;
+    p.f[j] -= dom.from_image_vector(code, F);
+    if constexpr (Model::has_tangential) {
+      const Vec3<T> nt = c.n.cross(f.tangential);
+      p.torque[i] += (p.r[i] - T(0.5) * c.overlap) * nt;
+      p.torque[j] += dom.from_image_vector(code, Vec3<T>((p.r[j] - T(0.5) * c.overlap) * nt));
+    }
+  }
+}
+
+} // namespace wetdem

@@ -1,0 +1,230 @@
+#pragma once
+/// \file walls.hpp
+/// Boundary walls of several types, each with its own contact list, evaluated with the same
+/// contact model as particle pairs. One list per wall type means no per-contact dispatch.
+/// Wall contacts carry history (friction springs, bridges) across rebuilds exactly as pairs do,
+/// and bonded particle-wall bridges stay listed until they rupture.
+
+#include <array>
+#include <limits>
+#include <tuple>
+#include <vector>
+
+#include "contact.hpp"
+#include "contact_model.hpp"
+#include "detail/state_store.hpp"
+#include "particles.hpp"
+#include "plane_wall.hpp"
+
+namespace wetdem {
+
+/// Contacts of particles with the walls of one type.
+template <class State> struct WallContactList {
+  std::vector<Index> particle;     ///< storage index of the particle
+  std::vector<std::uint32_t> wall; ///< index of the wall within its type
+  detail::StateStore<State> state;
+
+  std::size_t size() const { return particle.size(); }
+  void clear() {
+    particle.clear();
+    wall.clear();
+    state.clear();
+  }
+  void push(Index p, std::uint32_t w, const State& s) {
+    particle.push_back(p);
+    wall.push_back(w);
+    state.push_back(s);
+  }
+  void swap(WallContactList& o) {
+    particle.swap(o.particle);
+    wall.swap(o.wall);
+    state.swap(o.state);
+  }
+};
+
+/// Net force and torque (about the origin) that particles exert on one wall during a step.
+template <class T> struct WallLoad {
+  Vec3<T> force = Vec3<T>::Zero();
+  Vec3<T> torque = Vec3<T>::Zero();
+};
+
+template <class Model, class... WallTypes> class Walls {
+public:
+  using T = typename Model::scalar;
+  using state_type = typename Model::state_type;
+  using list_type = WallContactList<state_type>;
+  static constexpr std::size_t types = sizeof...(WallTypes);
+  template <class W>
+  static constexpr std::size_t type_index = detail::index_of<W, WallTypes...>::value;
+
+  /// Adds a wall; returns its index within its type.
+  template <class W> std::size_t add(const W& wall) {
+    auto& v = std::get<type_index<W>>(walls_);
+    v.push_back(wall);
+    loads_[type_index<W>].push_back({});
+    return v.size() - 1;
+  }
+  template <class W> std::vector<W>& of_type() { return std::get<type_index<W>>(walls_); }
+  template <class W> const std::vector<W>& of_type() const {
+    return std::get<type_index<W>>(walls_);
+  }
+  template <class W> list_type& contacts() { return lists_[type_index<W>]; }
+  template <class W> const list_type& contacts() const { return lists_[type_index<W>]; }
+  /// Loads of the walls of type W during the last evaluation.
+  template <class W> const std::vector<WallLoad<T>>& loads() const { return loads_[type_index<W>]; }
+  std::size_t contact_count() const {
+    std::size_t n = 0;
+    for (const auto& l : lists_)
+      n += l.size();
+    return n;
+  }
+
+  /// How far any wall surface has moved along its normal since the last rebuild.
+  T travel() const { return travel_; }
+
+  void move(T dt) {
+    T fastest = T(0);
+    for_each_type([&](auto& walls, auto&, auto) {
+      for (auto& w : walls) {
+        w.move(dt);
+        fastest = std::max(fastest, w.normal_speed());
+      }
+    });
+    travel_ += fastest * dt;
+  }
+
+  /// Rebuilds all wall lists, visiting particles in `order` (the neighbour list's traversal
+  /// order) so that contacts are listed independently of storage order.
+  void rebuild(const Particles<T>& p, const std::vector<Index>& order, T skin) {
+    // `skin` here is the whole distance beyond touching to cover (list skin plus law reach).
+    for_each_type(
+        [&](auto& walls, auto& list, auto) { rebuild_type(p, order, skin, walls, list); });
+    travel_ = T(0);
+  }
+
+  /// Evaluates the model on all wall contacts, adding forces to particles and loads to walls.
+  /// Event slots number the contacts of all wall types one after another.
+  template <class Sink> void evaluate(const Model& model, Particles<T>& p, T dt, Sink& sink) {
+    Index offset = 0;
+    for_each_type([&](auto& walls, auto& list, auto K) {
+      auto& loads = loads_[decltype(K)::value];
+      for (auto& l : loads)
+        l = WallLoad<T>{};
+      evaluate_type(model, p, dt, sink, offset, walls, list, loads);
+      offset += Index(list.size());
+    });
+  }
+
+  /// Follows a storage permutation of the particles (slot k now holds old slot order[k]).
+  void permute(const std::vector<Index>& order) {
+    std::vector<Index> where(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k)
+      where[order[k]] = Index(k);
+    for (auto& l : lists_)
+      for (auto& q : l.particle)
+        q = where[q];
+  }
+
+private:
+  template <class F, std::size_t... K> void for_each_impl(F&& fn, std::index_sequence<K...>) {
+    (fn(std::get<K>(walls_), lists_[K], std::integral_constant<std::size_t, K>{}), ...);
+  }
+  template <class F> void for_each_type(F&& fn) {
+    for_each_impl(fn, std::index_sequence_for<WallTypes...>{});
+  }
+
+  template <class WV>
+  void rebuild_type(const Particles<T>& p, const std::vector<Index>& order, T skin, WV& walls,
+                    list_type& list) {
+    list_type old;
+    old.swap(list);
+    index_old(old, p.size());
+    WallPoint<T> wp;
+    for (Index a : order)
+      for (std::uint32_t w = 0; w < walls.size(); ++w)
+        if (walls[w].locate(p.x[a], p.r[a], skin, wp))
+          list.push(a, w, carried(old, a, w));
+    if constexpr (!Model::stateless)
+      for (std::size_t k = 0; k < old.size(); ++k)
+        if (!matched_[k] && Model::bonded(old.state[k]))
+          list.push(old.particle[k], old.wall[k], old.state[k]);
+  }
+
+  void index_old(const list_type& old, std::size_t n) {
+    if constexpr (!Model::stateless) {
+      head_.assign(n, none);
+      next_.resize(old.size());
+      matched_.assign(old.size(), 0);
+      for (std::size_t k = old.size(); k-- > 0;) {
+        next_[k] = head_[old.particle[k]];
+        head_[old.particle[k]] = k;
+      }
+    }
+  }
+
+  state_type carried(const list_type& old, Index a, std::uint32_t w) {
+    if constexpr (!Model::stateless) {
+      for (std::size_t k = head_[a]; k != none; k = next_[k])
+        if (old.wall[k] == w) {
+          matched_[k] = 1;
+          return old.state[k];
+        }
+    }
+    return state_type{};
+  }
+
+  template <class Sink, class WV>
+  void evaluate_type(const Model& model, Particles<T>& p, T dt, Sink& sink, Index offset,
+                     const WV& walls, list_type& list, std::vector<WallLoad<T>>& loads) {
+    WallPoint<T> wp;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const Index a = list.particle[k];
+      auto& s = list.state[k];
+      const bool near = walls[list.wall[k]].locate(p.x[a], p.r[a], infinity, wp);
+      const T overlap = p.r[a] - wp.distance;
+      if (!near || (overlap <= -model.reach() && !Model::bonded(s))) {
+        Model::release(s);
+        continue;
+      }
+      const Contact<T> c = wall_contact(p, a, wp, overlap, dt);
+      ContactForce<T> f;
+      EventRecorder<Sink> rec{sink, Index(offset + k)};
+      model.evaluate(c, s, f, rec);
+      const Vec3<T> F = f.tangential - f.normal * c.n;
+      p.f[a] += F;
+      const Vec3<T> point = p.x[a] + wp.distance * c.n;
+      auto& load = loads[list.wall[k]];
+      load.force -= F;
+      load.torque -= point.cross(F);
+      if constexpr (Model::has_tangential)
+        p.torque[a] += wp.distance * c.n.cross(f.tangential);
+    }
+  }
+
+  /// The contact point lies on the wall surface, at lever arm `distance` from the centre.
+  static Contact<T> wall_contact(const Particles<T>& p, Index a, const WallPoint<T>& wp, T overlap,
+                                 T dt) {
+    Contact<T> c;
+    c.n = wp.n;
+    c.overlap = overlap;
+    c.vrel = p.v[a] + wp.distance * p.w[a].cross(c.n) - wp.velocity;
+    c.vn = c.vrel.dot(c.n);
+    c.r_i = p.r[a];
+    c.r_j = infinity;
+    c.dt = dt;
+    c.wall = true;
+    return c;
+  }
+
+  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+  static constexpr T infinity = std::numeric_limits<T>::infinity();
+
+  std::tuple<std::vector<WallTypes>...> walls_;
+  std::array<list_type, types> lists_;
+  std::array<std::vector<WallLoad<T>>, types> loads_;
+  T travel_ = T(0);
+  std::vector<std::size_t> head_, next_;
+  std::vector<char> matched_;
+};
+
+} // namespace wetdem

@@ -1,0 +1,130 @@
+#pragma once
+/// \file willett_capillary.hpp
+/// Hysteretic capillary bridge force of Willett et al. (paper eqs. 1-3):
+///   f_c = 2 pi r_eff sigma cos(theta) / (1 + 1.05 S* + 2.5 S*^2),   S* = S sqrt(r / V_b)   (eq. 1)
+///   r_eff = 2 r_i r_j / (r_i + r_j)                                                    (eq. 2)
+///   S_c = (1 + theta/2) V_b^(1/3)      (rupture distance, Lian et al.)                  (eq. 3)
+/// The force is attractive along the normal. While the particles overlap (S = 0) it is the
+/// constant 2 pi r_eff sigma cos(theta). Hysteresis: a bridge forms only when the surfaces touch
+/// and ruptures once S > S_c; two particles approaching each other feel nothing until they touch.
+///
+/// A bridge of volume 0 is a dry contact: it counts as a contact, carries no force and ends as soon
+/// as the surfaces part (S_c(0) = 0).
+
+#include <cmath>
+
+#include "contact.hpp"
+#include "detail/validate.hpp"
+
+namespace wetdem {
+
+/// Which radius scales the separation in S* = S sqrt(r / V_b).
+enum class SeparationRadius : std::uint8_t {
+  effective, ///< r = r_eff of the pair: the authors' code, default
+  mean       ///< r = r_p, a fixed mean radius (the paper's text)
+};
+
+/// r_eff of a particle-wall bridge (a flat wall has infinite radius).
+enum class WallBridgeRadius : std::uint8_t {
+  particle, ///< r_eff = r_i: the reference card and the authors' code, default
+  derjaguin ///< r_eff = 2 r_i: the limit of eq. 2 for r_j -> infinity
+};
+
+template <class T = double> class WillettCapillary {
+public:
+  using scalar = T;
+  /// One bridge. `rupture < 0` means no bridge exists on this contact.
+  struct state_type {
+    T volume = T(0);   ///< V_b [m^3]
+    T rupture = T(-1); ///< S_c [m]
+    T scale = T(0);    ///< sqrt(r / V_b) [1/m], 0 for a dry contact
+    T f_max = T(0);    ///< 2 pi r_eff sigma cos(theta) [N], 0 for a dry contact
+  };
+
+  struct Params {
+    T surface_tension = T(0.01);              ///< sigma [N/m] (Table I)
+    T contact_angle = T(20) * pi<T> / T(180); ///< theta [rad] (Table I: 20 deg)
+    /// V_b [m^3] a new bridge receives when the surfaces touch. Scenes with a liquid-migration
+    /// policy keep it 0: the policy fills the bridge from the particles' films in the same step.
+    T formation_volume = T(0);
+    SeparationRadius separation_radius = SeparationRadius::effective;
+    T mean_radius = T(1.1e-3); ///< r_p [m], used with SeparationRadius::mean
+    WallBridgeRadius wall_radius = WallBridgeRadius::particle;
+  };
+
+  WillettCapillary() : WillettCapillary(Params{}) {}
+  explicit WillettCapillary(const Params& p) : p_(p) {
+    detail::require_positive("surface_tension", p.surface_tension);
+    detail::require_in("contact_angle", p.contact_angle, T(0), pi<T> / T(2), "0 <= theta < pi/2");
+    detail::require_non_negative("formation_volume", p.formation_volume);
+    detail::require_positive("mean_radius", p.mean_radius);
+    cos_theta_ = std::cos(p.contact_angle);
+    rupture_factor_ = T(1) + p.contact_angle / T(2);
+  }
+
+  const Params& params() const { return p_; }
+
+  /// Eq. 3: S_c = (1 + theta/2) V_b^(1/3).
+  T rupture_distance(T volume) const { return rupture_factor_ * std::cbrt(volume); }
+
+  /// Eq. 2 (and its wall variant): effective radius of a bridge between radii r_i and r_j.
+  T effective_radius(T r_i, T r_j, bool wall) const {
+    if (wall)
+      return p_.wall_radius == WallBridgeRadius::particle ? r_i : T(2) * r_i;
+    return T(2) * r_i * r_j / (r_i + r_j);
+  }
+
+  /// Eq. 1 evaluated directly: the force [N] of a bridge of volume V at gap S >= 0.
+  T force(T gap, T volume, T r_eff) const {
+    if (!(volume > T(0)))
+      return T(0);
+    const T r = p_.separation_radius == SeparationRadius::effective ? r_eff : p_.mean_radius;
+    const T s = std::max(gap, T(0)) * std::sqrt(r / volume);
+    return T(2) * pi<T> * r_eff * p_.surface_tension * cos_theta_ /
+           (T(1) + T(1.05) * s + T(2.5) * s * s);
+  }
+
+  /// Sets the bridge of a contact to volume V [m^3] (>= 0), e.g. from a migration policy.
+  void set_volume(state_type& s, T volume, T r_i, T r_j, bool wall) const {
+    WETDEM_ASSERT(volume >= T(0));
+    const T r_eff = effective_radius(r_i, r_j, wall);
+    const T r = p_.separation_radius == SeparationRadius::effective ? r_eff : p_.mean_radius;
+    s.volume = volume;
+    s.rupture = rupture_distance(volume);
+    const bool wet = volume > T(0);
+    s.scale = wet ? std::sqrt(r / volume) : T(0);
+    s.f_max = wet ? T(2) * pi<T> * r_eff * p_.surface_tension * cos_theta_ : T(0);
+  }
+
+  static bool bonded(const state_type& s) { return s.rupture >= T(0); }
+
+  template <class Rec>
+  void touching(const Contact<T>& c, state_type& s, ContactForce<T>& f, Rec& rec) const {
+    if (!bonded(s)) {
+      set_volume(s, p_.formation_volume, c.r_i, c.r_j, c.wall);
+      rec.formed(s.volume);
+    }
+    f.normal -= s.f_max;
+  }
+
+  template <class Rec>
+  void apart(const Contact<T>& c, state_type& s, ContactForce<T>& f, Rec& rec) const {
+    if (!bonded(s))
+      return;
+    const T gap = c.gap();
+    if (gap > s.rupture) {
+      rec.ruptured(s.volume);
+      s = state_type{};
+      return;
+    }
+    const T sn = gap * s.scale;
+    f.normal -= s.f_max / (T(1) + sn * (T(1.05) + T(2.5) * sn));
+  }
+
+private:
+  Params p_;
+  T cos_theta_ = T(1);
+  T rupture_factor_ = T(1);
+};
+
+} // namespace wetdem

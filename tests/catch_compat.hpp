@@ -1,0 +1,18 @@
+#pragma once
+
+// The only header wetdem tests include to get Catch2. It works with Catch2 v2
+// (single header <catch2/catch.hpp>) and v3 (<catch2/catch_all.hpp>) and makes
+// the same names available unqualified with both: Approx, WithinRel, WithinAbs.
+//
+// The build defines WETDEM_CATCH3 or WETDEM_CATCH2 to match the Catch2 it links;
+// without either, the installed headers decide.
+
+#if defined(WETDEM_CATCH3) || (!defined(WETDEM_CATCH2) && __has_include(<catch2/catch_all.hpp>))
+#include <catch2/catch_all.hpp>
+using Catch::Approx;
+#else
+#include <catch2/catch.hpp>
+#endif
+
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
