@@ -59,11 +59,12 @@ void pour(int n) {
   std::printf("\n2. %d wet spheres (radii %.2f-%.2f mm, 20 nl bridges) rain into a %.0f mm box, "
               "periodic in x and y:\n",
               n, r_min * 1e3, 2 * r_min * 1e3, width * 1e3);
-  Simulation<Wet, Box<>, PlaneWall<>>::Params sp;
+  Simulation<Wet, Box<>, WallTypes<PlaneWall<>>>::Params sp;
   sp.dt = dt;
   sp.skin = 0.3e-3;
-  Simulation<Wet, Box<>, PlaneWall<>> sim(Wet(LinearViscoelastic<>{}, bridges(20e-12), friction()),
-                                          sp, Box<>({0, 0, 0}, {width, width, 0}, true, true));
+  Simulation<Wet, Box<>, WallTypes<PlaneWall<>>> sim(
+      Wet(LinearViscoelastic<>{}, bridges(20e-12), friction()), sp,
+      Box<>({0, 0, 0}, {width, width, 0}, true, true));
   sim.walls().add(PlaneWall<>({0, 0, 0}, {0, 0, 1}));
   auto& p = sim.particles();
   std::mt19937 rng(1);

@@ -48,11 +48,12 @@ template <class T> struct ContactEvent {
   T volume;
 };
 
-/// Sink that drops events; scenes without liquid migration use it, so recording costs nothing.
+/// Sink that drops events; scenes whose laws never bond use it, so recording costs nothing.
 struct NoEvents {
   template <class T> void formed(Index, T) {}
   template <class T> void ruptured(Index, T) {}
   void clear() {}
+  std::size_t size() const { return 0; }
 };
 
 /// Passes a law's events to a sink, tagged with the contact slot. Laws call formed()/ruptured()

@@ -16,6 +16,12 @@ public:
     events_.push_back({contact, EventKind::ruptured, volume});
   }
   void clear() { events_.clear(); }
+  /// The events recorded after the first `n`.
+  ContactEvents since(std::size_t n) const {
+    ContactEvents out;
+    out.events_.assign(events_.begin() + std::ptrdiff_t(n), events_.end());
+    return out;
+  }
   const std::vector<ContactEvent<T>>& events() const { return events_; }
   std::size_t size() const { return events_.size(); }
   auto begin() const { return events_.begin(); }

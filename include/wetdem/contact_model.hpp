@@ -16,6 +16,8 @@
 ///     not touch (the friction spring is cleared here),
 ///   - `static constexpr bool reads_normal_force = true;` when it reads the normal force that the
 ///     laws before it produced (friction): such a law may not come first,
+///   - `static constexpr bool tangential_force = true;` when it writes ContactForce::tangential;
+///     contact torques are computed only for models with such a law (or a reads_normal_force one),
 ///   - `T reach() const`: the law also acts across gaps up to this width [m] without bonding (a
 ///     lubrication force, say); apart() is then called for such pairs too, and lists cover it.
 /// Laws are evaluated in the order listed. A law absent from the model costs nothing: the model's
@@ -60,6 +62,9 @@ template <class L, class = void> struct reads_normal : std::false_type {};
 template <class L>
 struct reads_normal<L, std::enable_if_t<L::reads_normal_force>> : std::true_type {};
 
+template <class L, class = void> struct tangential : std::false_type {};
+template <class L> struct tangential<L, std::enable_if_t<L::tangential_force>> : std::true_type {};
+
 template <class First, class...> struct first_of { using type = First; };
 
 template <class L, class... Ls> struct index_of;
@@ -93,7 +98,8 @@ public:
   /// True when some law acts across gaps without bonding (see reach()).
   static constexpr bool has_reach = (detail::has_reach<Laws>::value || ...);
   /// True when some law produces tangential force (torques are then applied).
-  static constexpr bool has_tangential = (detail::reads_normal<Laws>::value || ...);
+  static constexpr bool has_tangential =
+      ((detail::reads_normal<Laws>::value || detail::tangential<Laws>::value) || ...);
 
   ContactModel() = default;
   explicit ContactModel(Laws... laws) : laws_(std::move(laws)...) {}

@@ -40,8 +40,8 @@ public:
   std::size_t size() const { return x.size(); }
   bool empty() const { return x.empty(); }
 
-  /// Adds a sphere of radius r [m] and density rho [kg/m^3]; returns its storage index. Its id is
-  /// the next free id unless given.
+  /// Adds a sphere of radius r [m] and density rho [kg/m^3]; returns its storage index. Ids are
+  /// given in the order particles are added (0, 1, 2, ...) and move with them on reordering.
   Index add(const vec& position, T radius, T density, Motion how = Motion::free,
             const vec& velocity = vec::Zero(), const vec& angular_velocity = vec::Zero()) {
     detail::require_positive("radius", radius);

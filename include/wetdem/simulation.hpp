@@ -1,14 +1,17 @@
 #pragma once
 /// \file simulation.hpp
 /// The convenience driver: one scene composed from the building blocks, stepped in the fixed
-/// order detect -> forces -> (liquid) -> integrate. A user who wants another order, or extra
-/// physics between the stages, writes the same dozen lines in their own loop (docs/api.md).
+/// order detect -> forces -> liquid migration -> integrate. A user who wants another order, or
+/// extra physics between the stages, writes the same dozen lines in their own loop (docs/api.md).
 
+#include <algorithm>
+#include <cmath>
 #include <type_traits>
 
 #include "box.hpp"
 #include "contact_events.hpp"
 #include "contact_model.hpp"
+#include "liquid_migration.hpp"
 #include "neighbor_list.hpp"
 #include "pair_forces.hpp"
 #include "particles.hpp"
@@ -17,13 +20,30 @@
 
 namespace wetdem {
 
-template <class Model, class Domain = Box<typename Model::scalar>, class... WallTypes>
+/// The wall types of a scene, e.g. WallTypes<PlaneWall<>>.
+template <class... Ws> struct WallTypes {};
+
+namespace detail {
+template <class Model, class List> struct walls_for;
+template <class Model, class... Ws> struct walls_for<Model, WallTypes<Ws...>> {
+  using type = Walls<Model, Ws...>;
+};
+} // namespace detail
+
+/// Simulation<Model, Domain, WallTypes<...>, Liquid>: Model a ContactModel, Domain a Box (or
+/// another domain), the wall types of the scene, and a liquid policy (NoLiquid or
+/// LiquidMigration<>).
+template <class Model, class Domain = Box<typename Model::scalar>, class WallList = WallTypes<>,
+          class Liquid = NoLiquid>
 class Simulation {
 public:
   using T = typename Model::scalar;
   using model_type = Model;
+  using walls_type = typename detail::walls_for<Model, WallList>::type;
   /// Scenes whose laws never bond report no events and pay nothing for them.
   using sink_type = std::conditional_t<Model::can_bond, ContactEvents<T>, NoEvents>;
+  static_assert(std::is_same_v<Liquid, NoLiquid> || Model::can_bond,
+                "liquid migration needs a bridge law (WillettCapillary) in the model");
 
   struct Params {
     T dt = T(1e-5);                                  ///< time step [s]
@@ -31,34 +51,55 @@ public:
     Vec3<T> gravity = Vec3<T>(T(0), T(0), T(-9.81)); ///< [m/s^2]
   };
 
-  Simulation(const Model& model, const Params& params, const Domain& domain = Domain())
-      : model_(model), params_(params), domain_(domain), neighbors_(params.skin, model.reach()) {
+  Simulation(const Model& model, const Params& params, const Domain& domain = Domain(),
+             const Liquid& liquid = Liquid())
+      : model_(model), params_(params), domain_(domain), liquid_(liquid),
+        neighbors_(params.skin, model.reach()) {
     detail::require_positive("dt", params.dt);
     for (int d = 0; d < 3; ++d)
       detail::require_finite("gravity", params.gravity[d]);
+    if constexpr (!std::is_same_v<Liquid, NoLiquid>) {
+      // With migration, bridges get their liquid from films; a fixed formation volume would
+      // create liquid from nothing.
+      const T v0 = model.template get<WillettCapillary<T>>().params().formation_volume;
+      if (v0 != T(0))
+        detail::invalid("formation_volume", v0, "0 when a liquid-migration policy fills bridges");
+    }
   }
 
   Particles<T>& particles() { return particles_; }
   const Particles<T>& particles() const { return particles_; }
   const Model& model() const { return model_; }
   const Domain& domain() const { return domain_; }
+  Liquid& liquid() { return liquid_; }
+  const Liquid& liquid() const { return liquid_; }
   NeighborList<Model, Domain>& neighbors() { return neighbors_; }
   const NeighborList<Model, Domain>& neighbors() const { return neighbors_; }
-  Walls<Model, WallTypes...>& walls() { return walls_; }
-  const Walls<Model, WallTypes...>& walls() const { return walls_; }
+  walls_type& walls() { return walls_; }
+  const walls_type& walls() const { return walls_; }
   const sink_type& pair_events() const { return pair_events_; }
   const sink_type& wall_events() const { return wall_events_; }
   const Params& params() const { return params_; }
   T time() const { return time_; }
   std::uint64_t steps() const { return steps_; }
 
-  /// Advances one time step.
+  /// Advances one time step. The first step (and the first after invalidate()) first evaluates
+  /// the forces at the current positions, with dt = 0 for contact history, since velocity Verlet
+  /// needs the forces at the start of the step.
   void step() {
+    pair_events_.clear();
+    wall_events_.clear();
     if (!primed_)
-      compute_forces(true);
+      compute_forces(true, T(0));
     VelocityVerlet<T>::first_half(particles_, params_.dt);
     walls_.move(params_.dt);
-    compute_forces(false);
+    const bool rebuild = neighbors_.needs_rebuild(particles_, walls_.travel());
+    if (rebuild) {
+      // Slots of events recorded before a rebuild would point at the wrong contacts.
+      pair_events_.clear();
+      wall_events_.clear();
+    }
+    compute_forces(rebuild, params_.dt);
     VelocityVerlet<T>::second_half(particles_, params_.dt);
     time_ += params_.dt;
     ++steps_;
@@ -69,29 +110,91 @@ public:
       step();
   }
 
-  /// Forces the next step to rebuild lists and recompute forces (after the user edits particles).
+  /// Makes the next step rebuild lists and recompute forces first (after the user edits
+  /// particles, or sets liquid up).
   void invalidate() { primed_ = false; }
 
+  /// Rebuilds the contact lists now (e.g. before setting up initial liquid on them).
+  void detect() {
+    neighbors_.rebuild(particles_, domain_);
+    walls_.rebuild(particles_, neighbors_.order(), params_.skin + model_.reach());
+    liquid_.resize(particles_.size());
+  }
+
+  /// Reorders particle storage (slot k takes old slot order[k]), carrying contact history and
+  /// liquid along. Results do not change: contact order depends on ids and positions only.
+  void reorder(const std::vector<Index>& order) {
+    particles_.permute(order);
+    neighbors_.permute(order);
+    walls_.permute(order);
+    liquid_.permute(order);
+  }
+
 private:
-  void compute_forces(bool force_rebuild) {
-    if (force_rebuild || neighbors_.needs_rebuild(particles_, walls_.travel())) {
-      neighbors_.rebuild(particles_, domain_);
-      walls_.rebuild(particles_, neighbors_.order(), params_.skin + model_.reach());
-    }
+  /// Forces at the current positions; events are appended to this step's lists and handed to
+  /// the liquid policy.
+  void compute_forces(bool rebuild, T dt) {
+    if (rebuild)
+      detect();
     particles_.reset_forces(params_.gravity);
-    pair_events_.clear();
-    wall_events_.clear();
-    evaluate_pairs(model_, particles_, neighbors_.pairs(), domain_, params_.dt, pair_events_);
-    walls_.evaluate(model_, particles_, params_.dt, wall_events_);
+    const std::size_t pair_seen = pair_events_.size(), wall_seen = wall_events_.size();
+    evaluate_pairs(model_, particles_, neighbors_.pairs(), domain_, dt, pair_events_);
+    walls_.evaluate(model_, particles_, dt, wall_events_);
+    if (pair_events_.size() > pair_seen || wall_events_.size() > wall_seen) {
+#ifndef NDEBUG
+      const T before = liquid_total() + ruptured_volume(pair_seen, wall_seen);
+#endif
+      migrate_new(pair_seen, wall_seen);
+#ifndef NDEBUG
+      // Debug builds check that migration conserved liquid; Release builds skip the O(N) sums.
+      const T after = liquid_total();
+      WETDEM_ASSERT(std::abs(after - before) <= T(1e-12) * std::max(std::abs(before), T(1e-300)));
+#endif
+    }
     primed_ = true;
+  }
+
+  T liquid_total() const {
+    if constexpr (std::is_same_v<Liquid, NoLiquid>) {
+      return T(0);
+    } else {
+      return liquid_.template balance<Model>(neighbors_.pairs(), walls_).total();
+    }
+  }
+  T ruptured_volume(std::size_t pair_seen, std::size_t wall_seen) const {
+    T v = T(0);
+    if constexpr (!std::is_same_v<Liquid, NoLiquid>) {
+      for (std::size_t k = pair_seen; k < pair_events_.size(); ++k)
+        if (pair_events_.events()[k].kind == EventKind::ruptured)
+          v += pair_events_.events()[k].volume;
+      for (std::size_t k = wall_seen; k < wall_events_.size(); ++k)
+        if (wall_events_.events()[k].kind == EventKind::ruptured)
+          v += wall_events_.events()[k].volume;
+    }
+    return v;
+  }
+
+  void migrate_new(std::size_t pair_seen, std::size_t wall_seen) {
+    if constexpr (!std::is_same_v<Liquid, NoLiquid>) {
+      if (pair_seen == 0 && wall_seen == 0) {
+        liquid_.migrate(model_, particles_, neighbors_.pairs(), walls_, pair_events_, wall_events_);
+      } else {
+        ContactEvents<T> pe = pair_events_.since(pair_seen), we = wall_events_.since(wall_seen);
+        liquid_.migrate(model_, particles_, neighbors_.pairs(), walls_, pe, we);
+      }
+    } else {
+      (void)pair_seen;
+      (void)wall_seen;
+    }
   }
 
   Model model_;
   Params params_;
   Domain domain_;
+  Liquid liquid_;
   Particles<T> particles_;
   NeighborList<Model, Domain> neighbors_;
-  Walls<Model, WallTypes...> walls_;
+  walls_type walls_;
   sink_type pair_events_, wall_events_;
   T time_ = T(0);
   std::uint64_t steps_ = 0;

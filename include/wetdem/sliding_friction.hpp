@@ -31,6 +31,7 @@ public:
   };
   /// This law reads the normal force: laws that produce it must come before it in ContactModel.
   static constexpr bool reads_normal_force = true;
+  static constexpr bool tangential_force = true;
 
   struct Params {
     T friction = T(0.01);               ///< mu_p (Table I)

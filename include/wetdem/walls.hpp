@@ -79,6 +79,16 @@ public:
     return n;
   }
 
+  /// Calls fn(list, wall_count) for the contact list of each wall type, in type order; event
+  /// slots of wall contacts number these lists one after another.
+  template <class F> void each_contact_list(F&& fn) {
+    for_each_type([&](auto& walls, auto& list, auto) { fn(list, walls.size()); });
+  }
+  template <class F> void each_contact_list(F&& fn) const {
+    const_cast<Walls*>(this)->each_contact_list(
+        [&](const list_type& l, std::size_t n) { fn(l, n); });
+  }
+
   /// How far any wall surface has moved along its normal since the last rebuild.
   T travel() const { return travel_; }
 
@@ -180,9 +190,15 @@ private:
     for (std::size_t k = 0; k < list.size(); ++k) {
       const Index a = list.particle[k];
       auto& s = list.state[k];
-      const bool near = walls[list.wall[k]].locate(p.x[a], p.r[a], infinity, wp);
+      if (!walls[list.wall[k]].locate(p.x[a], p.r[a], infinity, wp)) {
+        // The particle left the wall's side: any bond ends here, as at an infinite gap.
+        if (Model::bonded(s))
+          lost_contact(model, p, a, dt, s, sink, offset + k);
+        Model::release(s);
+        continue;
+      }
       const T overlap = p.r[a] - wp.distance;
-      if (!near || (overlap <= -model.reach() && !Model::bonded(s))) {
+      if (overlap <= -model.reach() && !Model::bonded(s)) {
         Model::release(s);
         continue;
       }
@@ -199,6 +215,18 @@ private:
       if constexpr (Model::has_tangential)
         p.torque[a] += wp.distance * c.n.cross(f.tangential);
     }
+  }
+
+  template <class Sink>
+  static void lost_contact(const Model& model, const Particles<T>& p, Index a, T dt, state_type& s,
+                           Sink& sink, std::size_t slot) {
+    WallPoint<T> far{Vec3<T>(T(0), T(0), T(1)), infinity, Vec3<T>::Zero()};
+    Contact<T> c = wall_contact(p, a, far, -infinity, dt);
+    c.vrel.setZero();
+    c.vn = T(0);
+    ContactForce<T> f;
+    EventRecorder<Sink> rec{sink, Index(slot)};
+    model.evaluate(c, s, f, rec);
   }
 
   /// The contact point lies on the wall surface, at lever arm `distance` from the centre.

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "../config.hpp"
+#include "validate.hpp"
 
 namespace wetdem::detail {
 
@@ -43,11 +44,14 @@ public:
         extent = std::max(mx - mn, cutoff);
       }
       long cells = std::max(1L, long(std::floor(extent / cutoff)));
-      if (per && cells < 3)
-        throw std::invalid_argument("wetdem: periodic length " + std::to_string(extent) +
-                                    " along axis " + std::to_string(d) +
-                                    " is below 3 interaction cutoffs (" +
-                                    std::to_string(3 * cutoff) + ")");
+      if (per && cells < 3) {
+        const std::string range = ">= " + std::to_string(3 * cutoff) +
+                                  " (3 interaction cutoffs 2 r_max + reach + skin) for a periodic "
+                                  "direction";
+        invalid(d == 0 ? "periodic box length along axis 0 (x)"
+                       : "periodic box length along axis 1 (y)",
+                extent, range.c_str());
+      }
       lo_[d] = lo;
       dims_[d] = int(cells);
       inv_h_[d] = T(cells) / extent;
