@@ -14,6 +14,14 @@
 #define WETDEM_ASSERT(cond) assert(cond)
 #endif
 
+/// Forces inlining of small functions of the per-contact loop, where GCC's size heuristics would
+/// otherwise keep a call and pass a large struct through memory.
+#if defined(__GNUC__) || defined(__clang__)
+#define WETDEM_INLINE inline __attribute__((always_inline))
+#else
+#define WETDEM_INLINE inline
+#endif
+
 namespace wetdem {
 
 /// A 3-vector of the scene's scalar type. Fixed-size, unaligned storage, so it may live in

@@ -131,7 +131,8 @@ public:
 
   /// Evaluates every law on one contact, accumulating into f.
   template <class Rec>
-  void evaluate(const Contact<T>& c, state_type& s, ContactForce<T>& f, Rec& rec) const {
+  WETDEM_INLINE void evaluate(const Contact<T>& c, state_type& s, ContactForce<T>& f,
+                              Rec& rec) const {
     if (c.touching())
       each([&](const auto& law, auto& st) { law.touching(c, st, f, rec); }, s);
     else
@@ -142,6 +143,14 @@ public:
               law.apart(c, st, f, rec);
           },
           s);
+  }
+
+  /// Evaluates only the touching() part of every law, whatever the overlap (for kernels that mask
+  /// the result instead of branching; meaningful for stateless contact-only models).
+  template <class Rec>
+  WETDEM_INLINE void touching_only(const Contact<T>& c, state_type& s, ContactForce<T>& f,
+                                   Rec& rec) const {
+    each([&](const auto& law, auto& st) { law.touching(c, st, f, rec); }, s);
   }
 
   /// Whether some law holds this contact bonded (it must be evaluated, and kept listed).

@@ -13,22 +13,29 @@ namespace wetdem {
 /// Geometry and kinematics of the pair (i, image of j). The contact point sits in the middle of
 /// the overlap, at lever arms a_i = r_i - delta/2 and a_j = r_j - delta/2 with a_i + a_j equal to
 /// the centre distance, which makes contact torques conserve angular momentum exactly.
-template <class T, class Domain>
-Contact<T> pair_contact(const Particles<T>& p, const Domain& dom, Index i, Index j, ImageCode code,
-                        const Vec3<T>& d, T dist2, T dt) {
+/// Spin enters vrel only in models with a tangential law: it has no normal component, so
+/// normal-only models skip it.
+template <bool WithSpin, class T, class Domain>
+WETDEM_INLINE Contact<T> pair_contact(const Particles<T>& p, const Domain& dom, Index i, Index j,
+                                      ImageCode code, const Vec3<T>& d, T dist2, T dt) {
   Contact<T> c;
   const T dist = std::sqrt(dist2);
-  const T rsum = p.r[i] + p.r[j];
+  const T ri = p.r[i], rj = p.r[j];
   // Coincident centres have no normal; a fixed one keeps the push finite and deterministic.
-  c.n = dist > T(0) ? Vec3<T>(d / dist) : Vec3<T>(T(0), T(0), T(1));
-  c.overlap = rsum - dist;
-  const T ai = p.r[i] - T(0.5) * c.overlap, aj = p.r[j] - T(0.5) * c.overlap;
-  const Vec3<T> vj = dom.image_vector(code, p.v[j]);
-  const Vec3<T> wj = dom.image_vector(code, p.w[j]);
-  c.vrel = p.v[i] - vj + (ai * p.w[i] + aj * wj).cross(c.n);
+  if (dist > T(0)) {
+    c.n = d * (T(1) / dist);
+  } else {
+    c.n = Vec3<T>(T(0), T(0), T(1));
+  }
+  c.overlap = ri + rj - dist;
+  c.vrel = p.v[i] - dom.image_vector(code, p.v[j]);
+  if constexpr (WithSpin) {
+    const T ai = ri - T(0.5) * c.overlap, aj = rj - T(0.5) * c.overlap;
+    c.vrel += (ai * p.w[i] + aj * dom.image_vector(code, p.w[j])).cross(c.n);
+  }
   c.vn = c.vrel.dot(c.n);
-  c.r_i = p.r[i];
-  c.r_j = p.r[j];
+  c.r_i = ri;
+  c.r_j = rj;
   c.dt = dt;
   c.wall = false;
   return c;
@@ -50,21 +57,36 @@ void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model
     T act = p.r[i] + p.r[j];
     if constexpr (Model::has_reach)
       act += reach;
-    if (dist2 >= act * act && !Model::bonded(s)) {
-      Model::release(s);
-      continue;
+    constexpr bool masked = Model::stateless && !Model::can_bond && !Model::has_reach;
+    if constexpr (!masked) {
+      if (dist2 >= act * act && !Model::bonded(s)) {
+        Model::release(s);
+        continue;
+      }
     }
-    const Contact<T> c = pair_contact(p, dom, i, j, code, d, dist2, dt);
+    const Contact<T> c = pair_contact<Model::has_tangential>(p, dom, i, j, code, d, dist2, dt);
     ContactForce<T> f;
     EventRecorder<Sink> rec{sink, Index(k)};
-    model.evaluate(c, s, f, rec);
-    const Vec3<T> F = f.tangential - f.normal * c.n;
+    Vec3<T> F;
+    if constexpr (masked) {
+      // Stateless contact-only models: evaluating a pair that does not touch changes nothing,
+      // so its force is computed and zeroed instead of branched around (the branch on touching
+      // is unpredictable in a packing and costs more than the arithmetic). With history
+      // (friction) the branch is cheaper than the extra sqrt and division it saves.
+      model.touching_only(c, s, f, rec);
+      const T on = dist2 < act * act ? T(1) : T(0);
+      F = on * (f.tangential - f.normal * c.n);
+    } else {
+      model.evaluate(c, s, f, rec);
+      F = f.tangential - f.normal * c.n;
+    }
     p.f[i] += F;
     p.f[j] -= dom.from_image_vector(code, F);
     if constexpr (Model::has_tangential) {
       const Vec3<T> nt = c.n.cross(f.tangential);
-      p.torque[i] += (p.r[i] - T(0.5) * c.overlap) * nt;
-      p.torque[j] += dom.from_image_vector(code, Vec3<T>((p.r[j] - T(0.5) * c.overlap) * nt));
+      const T half = T(0.5) * c.overlap;
+      p.torque[i] += (c.r_i - half) * nt;
+      p.torque[j] += dom.from_image_vector(code, Vec3<T>((c.r_j - half) * nt));
     }
   }
 }

@@ -54,6 +54,7 @@ public:
     detail::require_non_negative("friction", p.friction);
     detail::require_non_negative("tangential_stiffness", p.stiffness);
     detail::require_non_negative("tangential_damping", p.damping);
+    inv_stiffness_ = p.stiffness > T(0) ? T(1) / p.stiffness : T(0);
   }
 
   const Params& params() const { return p_; }
@@ -70,7 +71,7 @@ public:
     if (ft2 > limit * limit) {
       ft *= limit / std::sqrt(ft2);
       if (p_.stiffness > T(0))
-        s.spring = -(ft + p_.damping * vt) / p_.stiffness;
+        s.spring = -(ft + p_.damping * vt) * inv_stiffness_;
     }
     f.tangential += ft;
   }
@@ -83,6 +84,7 @@ public:
 
 private:
   Params p_;
+  T inv_stiffness_ = T(0);
 };
 
 } // namespace wetdem
