@@ -1,5 +1,6 @@
-// wetdem demo: what a capillary bridge does to a collision, then a wet pour into a box.
-//   wetdem_demo            two-sphere collisions and a pour of 3000 wet spheres
+// wetdem demo: what a capillary bridge does to a collision, then a pour into a box that is
+// wetted (initial condition A) once it has relaxed.
+//   wetdem_demo            two-sphere collisions and a pour of 3000 spheres
 //   wetdem_demo --quick    the same with 600 spheres
 // Prints what happened; writes nothing.
 
@@ -56,15 +57,15 @@ void collisions() {
 
 void pour(int n) {
   const double r_min = 0.733e-3, width = 25e-3, dt = 1e-5;
-  std::printf("\n2. %d wet spheres (radii %.2f-%.2f mm, 20 nl bridges) rain into a %.0f mm box, "
-              "periodic in x and y:\n",
+  std::printf("\n2. %d spheres (radii %.2f-%.2f mm) rain dry into a %.0f mm box, periodic in x and "
+              "y, relax, then get 50 nl films (initial condition A, V_max = 40 nl):\n",
               n, r_min * 1e3, 2 * r_min * 1e3, width * 1e3);
-  Simulation<Wet, Box<>, WallTypes<PlaneWall<>>>::Params sp;
+  using Sim = Simulation<Wet, Box<>, WallTypes<PlaneWall<>>, LiquidMigration<>>;
+  Sim::Params sp;
   sp.dt = dt;
   sp.skin = 0.3e-3;
-  Simulation<Wet, Box<>, WallTypes<PlaneWall<>>> sim(
-      Wet(LinearViscoelastic<>{}, bridges(20e-12), friction()), sp,
-      Box<>({0, 0, 0}, {width, width, 0}, true, true));
+  Sim sim(Wet(LinearViscoelastic<>{}, WillettCapillary<>{}, friction()), sp,
+          Box<>({0, 0, 0}, {width, width, 0}, true, true));
   sim.walls().add(PlaneWall<>({0, 0, 0}, {0, 0, 1}));
   auto& p = sim.particles();
   std::mt19937 rng(1);
@@ -78,44 +79,58 @@ void pour(int n) {
               radius(rng), 2000);
 
   const auto start = std::chrono::steady_clock::now();
-  std::size_t formed = 0, ruptured = 0;
-  double ratio = 1;
-  int steps = 0;
-  const double z0 = [&] {
-    double z = 1e9;
-    for (const auto& x : p.x)
-      z = std::min(z, x[2]);
-    return z;
-  }();
+  // Potential energy above the resting height of each particle on the floor.
+  auto e_pot = [&] {
+    double e = 0;
+    for (std::size_t k = 0; k < p.size(); ++k) e += p.m[k] * 9.81 * (p.x[k][2] - p.r[k]);
+    return e;
+  };
+  std::size_t steps = 0;
+  auto report = [&](const char* phase) {
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("   %-7s t = %.2f s  E_kin/E_pot = %.1e  (%.2e particle-steps/s)\n", phase,
+                sim.time(), kinetic_energy(p) / e_pot(), double(p.size()) * double(steps) / secs);
+  };
   while (steps < 200000) {
     sim.step();
-    ++steps;
-    for (const auto& e : sim.pair_events())
-      (e.kind == EventKind::formed ? formed : ruptured)++;
-    if (steps % 5000 == 0) {
-      double e_pot = gravitational_energy(p, sim.params().gravity);
-      for (std::size_t k = 0; k < p.size(); ++k)
-        e_pot -= p.m[k] * 9.81 * (z0 - p.r[k]);
-      ratio = kinetic_energy(p) / std::max(e_pot, 1e-30);
-      const double secs =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::printf("   t = %.2f s  E_kin/E_pot = %.1e  bridges formed %zu, ruptured %zu  "
-                  "(%.2e particle-steps/s)\n",
-                  sim.time(), ratio, formed, ruptured, double(p.size()) * steps / secs);
-      if (sim.time() > 0.2 && ratio < 1e-3)
-        break;
+    if (++steps % 5000 == 0) {
+      report("pour");
+      if (sim.time() > 0.2 && kinetic_energy(p) / e_pot() < 1e-3) break;
     }
   }
-  std::size_t touching = 0;
-  for (std::size_t k = 0; k < sim.neighbors().pairs().size(); ++k)
-    touching += Wet::state_of<WillettCapillary<>>(sim.neighbors().pairs().state[k]).rupture >= 0;
+
+  sim.detect();
+  const std::size_t formed = wet_films_then_bridges(sim.model(), p, sim.neighbors().pairs(),
+                                                    sim.domain(), sim.liquid(), 50e-12, 42);
+  const double total = sim.liquid().balance<Wet>(sim.neighbors().pairs(), sim.walls()).total();
+  std::printf("   wetted: %zu bridges formed at existing contacts, %.3f ul of liquid in all\n",
+              formed, total * 1e9);
+  std::size_t events = 0;
+  for (int k = 0; k < 20000; ++k) {
+    sim.step();
+    ++steps;
+    events += sim.pair_events().size() + sim.wall_events().size();
+  }
+  report("wet");
+
+  const auto& pairs = sim.neighbors().pairs();
+  std::size_t dry = 0, full = 0, wet = 0;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const auto& b = Wet::state_of<WillettCapillary<>>(pairs.state[k]);
+    if (!WillettCapillary<>::bonded(b)) continue;
+    b.volume == 0 ? ++dry : ++wet;
+    full += b.volume >= 40e-12;
+  }
+  const auto balance = sim.liquid().balance<Wet>(pairs, sim.walls());
   double top = 0;
-  for (std::size_t k = 0; k < p.size(); ++k)
-    top = std::max(top, p.x[k][2] + p.r[k]);
-  std::printf("   settled after %.2f s: bed height %.1f mm, %.2f bridges per particle, floor "
-              "carries %.4f N of the bed's weight\n",
-              sim.time(), top * 1e3, 2.0 * touching / double(p.size()),
-              -sim.walls().loads<PlaneWall<>>()[0].force[2]);
+  for (std::size_t k = 0; k < p.size(); ++k) top = std::max(top, p.x[k][2] + p.r[k]);
+  std::printf("   after 0.2 s wet: bed height %.1f mm; %zu wet bridges (%zu at V_max), %zu dry "
+              "contacts; %zu bridge events\n",
+              top * 1e3, wet, full, dry, events);
+  std::printf("   liquid: %.1f %% in films, %.1f %% in particle bridges, %.1f %% in wall bridges; "
+              "total changed by %.1e (relative)\n",
+              100 * balance.films / total, 100 * balance.pair_bridges / total,
+              100 * balance.wall_bridges / total, std::abs(balance.total() - total) / total);
 }
 
 } // namespace
