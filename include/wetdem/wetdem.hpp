@@ -2,11 +2,13 @@
 /// \file wetdem.hpp
 /// Umbrella header: everything of wetdem.
 
+#include "annulus_wall.hpp"
 #include "box.hpp"
 #include "config.hpp"
 #include "contact.hpp"
 #include "contact_events.hpp"
 #include "contact_model.hpp"
+#include "cylinder_wall.hpp"
 #include "diagnostics.hpp"
 #include "initial_liquid.hpp"
 #include "linear_viscoelastic.hpp"

@@ -1,0 +1,159 @@
+// Boundary geometries: plane, annulus (split bottom), cylinders touched from inside and outside,
+// rotating walls, and rough walls made of fixed or kinematic particles.
+
+#include "catch_compat.hpp"
+
+#include <cmath>
+
+#include <wetdem/wetdem.hpp>
+
+using namespace wetdem;
+
+namespace {
+
+using DryFriction = ContactModel<LinearViscoelastic<>, SlidingFriction<>>;
+constexpr double r = 1.1e-3, rho = 2000, k = 120;
+
+DryFriction friction_model(double mu) {
+  return DryFriction(LinearViscoelastic<>{},
+                     SlidingFriction<>(SlidingFriction<>::for_normal(mu, k, 5e-3)));
+}
+
+double sphere_mass() {
+  return rho * 4.0 / 3.0 * pi<double> * r * r * r;
+}
+
+/// Lets one sphere settle against a wall under `gravity` and returns its overlap with the wall.
+template <class Wall>
+double resting_overlap(const Wall& wall, const Vec3<double>& start, const Vec3<double>& gravity) {
+  using Sim = Simulation<DryFriction, Box<>, WallTypes<Wall>>;
+  typename Sim::Params sp;
+  sp.dt = 1e-5;
+  sp.gravity = gravity;
+  Sim sim(friction_model(0.3), sp);
+  sim.walls().add(wall);
+  sim.particles().add(start, r, rho);
+  sim.run(40000);
+  WallPoint<double> wp{};
+  REQUIRE(wall.locate(sim.particles().x[0], r, 1e-3, wp));
+  CHECK(sim.particles().v[0].norm() < 1e-6);
+  return r - wp.distance;
+}
+
+} // namespace
+
+TEST_CASE("a sphere rests on every wall type with overlap m g / k", "[walls]") {
+  const double g = 9.81, expected = sphere_mass() * g / k;
+  SECTION("plane") {
+    CHECK(resting_overlap(PlaneWall<>({0, 0, 0}, {0, 0, 1}), {0, 0, r}, {0, 0, -g}) ==
+          Approx(expected).epsilon(1e-6));
+  }
+  SECTION("annulus") {
+    const AnnulusWall<> ring(0.01, 0.02, 0.05);
+    CHECK(resting_overlap(ring, {0.03, 0.01, 0.01 + r}, {0, 0, -g}) ==
+          Approx(expected).epsilon(1e-6));
+  }
+  SECTION("cylinder from inside, pressed outwards") {
+    CHECK(resting_overlap(CylinderWall<>(0.05, Side::inside), {0.05 - r, 0, 0}, {g, 0, 0}) ==
+          Approx(expected).epsilon(1e-6));
+  }
+  SECTION("cylinder from outside, pressed towards the axis") {
+    CHECK(resting_overlap(CylinderWall<>(0.02, Side::outside), {0.02 + r, 0, 0}, {-g, 0, 0}) ==
+          Approx(expected).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("cylinder and annulus geometry: normals, distances, surface velocities", "[walls]") {
+  const double R = 0.11, omega = 1.194;
+  const CylinderWall<> outer(R, Side::inside, omega), inner(0.0147, Side::outside);
+  WallPoint<double> wp{};
+  const double phi = 0.7, s = 0.1;
+  const Vec3<double> x(s * std::cos(phi), s * std::sin(phi), 0.02);
+  REQUIRE(outer.locate(x, 0.011, 0, wp));
+  // Nearest surface point lies radially outwards; the surface moves at omega R tangentially.
+  CHECK(wp.n[0] == Approx(std::cos(phi)).epsilon(1e-14));
+  CHECK(wp.n[1] == Approx(std::sin(phi)).epsilon(1e-14));
+  CHECK(wp.n[2] == 0.0);
+  CHECK(wp.distance == Approx(R - s).epsilon(1e-12));
+  CHECK(wp.velocity[0] == Approx(-omega * R * std::sin(phi)).epsilon(1e-12));
+  CHECK(wp.velocity[1] == Approx(omega * R * std::cos(phi)).epsilon(1e-12));
+  CHECK_FALSE(outer.locate(x, 1e-3, 1e-3, wp)); // 10 mm from the wall: out of reach
+
+  const Vec3<double> y(0.015 * std::cos(phi), 0.015 * std::sin(phi), 0.0);
+  REQUIRE(inner.locate(y, 1e-3, 0, wp));
+  CHECK(wp.n[0] == Approx(-std::cos(phi)).epsilon(1e-14));
+  CHECK(wp.n[1] == Approx(-std::sin(phi)).epsilon(1e-14));
+  CHECK(wp.distance == Approx(0.015 - 0.0147).epsilon(1e-12));
+  CHECK(wp.velocity.norm() == 0.0);
+
+  // Split bottom: static inside R_s = 85 mm, rotating with the outer wall outside it.
+  const AnnulusWall<> still(0, 0, 0.085), moving(0, 0.085, R, omega);
+  const Vec3<double> a(0.06, 0.05, 1e-3), b(0.07, 0.06, 1e-3); // |a| = 78 mm, |b| = 92 mm
+  CHECK(still.locate(a, r, 0, wp));
+  CHECK(wp.velocity.norm() == 0.0);
+  CHECK(wp.distance == Approx(1e-3).epsilon(1e-12));
+  CHECK(wp.n == Vec3<double>(0, 0, -1));
+  CHECK_FALSE(moving.locate(a, r, 0, wp));
+  CHECK_FALSE(still.locate(b, r, 0, wp));
+  REQUIRE(moving.locate(b, r, 0, wp));
+  CHECK(wp.velocity[0] == Approx(-omega * 0.06).epsilon(1e-12));
+  CHECK(wp.velocity[1] == Approx(omega * 0.07).epsilon(1e-12));
+}
+
+TEST_CASE("a sphere inside a rotating cylinder is dragged to the wall speed", "[walls]") {
+  // No gravity: a capillary bridge holds the sphere on the wall, and friction drags its contact
+  // point to the wall's speed, after which it is carried round without slip.
+  using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
+  using Sim = Simulation<Wet, Box<>, WallTypes<CylinderWall<>>>;
+  Sim::Params sp;
+  sp.dt = 1e-5;
+  sp.gravity.setZero();
+  WillettCapillary<>::Params cp;
+  cp.formation_volume = 30e-12;
+  const double R = 0.02, omega = 2.0;
+  Sim sim(Wet(LinearViscoelastic<>{}, WillettCapillary<>(cp),
+              SlidingFriction<>(SlidingFriction<>::for_normal(0.5, k, 5e-3))),
+          sp);
+  sim.walls().add(CylinderWall<>(R, Side::inside, omega));
+  auto& p = sim.particles();
+  p.add({R - r + 1e-7, 0, 0}, r, rho);
+  double slip = 1, early_slip = 0;
+  for (int step = 0; step < 100000; ++step) {
+    sim.step();
+    WallPoint<double> wp{};
+    REQUIRE(sim.walls().of_type<CylinderWall<>>()[0].locate(p.x[0], r, 1e-3, wp));
+    const Vec3<double> contact_velocity = p.v[0] + wp.distance * p.w[0].cross(wp.n);
+    const Vec3<double> rel = contact_velocity - wp.velocity;
+    slip = (rel - rel.dot(wp.n) * wp.n).norm();
+    if (step == 10)
+      early_slip = slip;
+  }
+  CHECK(early_slip > 0.5 * omega * R); // it started at rest against a moving wall
+  CHECK(slip < 1e-4 * omega * R);
+  CHECK(std::hypot(p.x[0][0], p.x[0][1]) == Approx(R - r).epsilon(1e-3)); // still on the wall
+  CHECK(p.v[0].norm() > 0.1 * omega * (R - r));                           // and carried round
+}
+
+TEST_CASE("rough walls made of particles: fixed support and a kinematic conveyor", "[walls]") {
+  using Sim = Simulation<DryFriction>;
+  Sim::Params sp;
+  sp.dt = 1e-5;
+  Sim sim(friction_model(0.5), sp);
+  auto& p = sim.particles();
+  // A fixed sphere holds a free one stacked on it: their overlap is m g / k.
+  p.add({0, 0, 0}, r, rho, Motion::fixed);
+  p.add({0, 0, 2 * r}, r, rho);
+  // A row of kinematic spheres moving at u carries a sphere lying in the groove between two of
+  // them along with it.
+  const double u = 0.02, h = 0.05;
+  for (int q = -40; q <= 40; ++q)
+    p.add({q * 2 * r, 0.0, h}, r, rho, Motion::kinematic, {u, 0, 0});
+  p.add({r, 0, h + std::sqrt(3.0) * r}, r, rho);
+  const Index rider = Index(p.size() - 1);
+  sim.run(60000);
+  const double overlap = 2 * r - (p.x[1] - p.x[0]).norm();
+  CHECK(overlap == Approx(sphere_mass() * 9.81 / k).epsilon(1e-6));
+  CHECK(p.x[0] == Vec3<double>(0, 0, 0));
+  CHECK(p.v[rider][0] == Approx(u).epsilon(1e-4));
+  CHECK(std::abs(p.v[rider][2]) < 1e-6);
+}
