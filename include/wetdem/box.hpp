@@ -40,6 +40,8 @@ public:
   T length(int d) const { return hi_[d] - lo_[d]; }
 
   static ImageCode code(int sx, int sy) { return ImageCode((sx + 1) + 3 * (sy + 1)); }
+  /// The image code of i seen from j, when c is that of j seen from i.
+  static ImageCode inverse(ImageCode c) { return ImageCode(8 - c); }
   /// Position of image `c` of a partner at x.
   Vec3<T> image_position(ImageCode c, const Vec3<T>& x) const { return x + shift_[c]; }
   /// A vector (velocity, angular velocity) of the partner seen through image c; translations

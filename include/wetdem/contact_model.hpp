@@ -18,6 +18,8 @@
 ///     laws before it produced (friction): such a law may not come first,
 ///   - `static constexpr bool tangential_force = true;` when it writes ContactForce::tangential;
 ///     contact torques are computed only for models with such a law (or a reads_normal_force one),
+///   - `static void rotate(state_type&, const Eigen::Matrix<T,3,3>&)` when the state holds
+///     vectors (friction spring): called when a particle crosses the seam of a rotating domain,
 ///   - `T reach() const`: the law also acts across gaps up to this width [m] without bonding (a
 ///     lubrication force, say); apart() is then called for such pairs too, and lists cover it.
 /// Laws are evaluated in the order listed. A law absent from the model costs nothing: the model's
@@ -57,6 +59,13 @@ struct has_release<L, std::void_t<decltype(L::release(std::declval<typename L::s
 template <class L, class = void> struct has_reach : std::false_type {};
 template <class L>
 struct has_reach<L, std::void_t<decltype(std::declval<const L&>().reach())>> : std::true_type {};
+
+template <class L, class = void> struct has_rotate : std::false_type {};
+template <class L>
+struct has_rotate<L, std::void_t<decltype(L::rotate(
+                         std::declval<typename L::state_type&>(),
+                         std::declval<const Eigen::Matrix<typename L::scalar, 3, 3>&>()))>>
+    : std::true_type {};
 
 template <class L, class = void> struct reads_normal : std::false_type {};
 template <class L>
@@ -162,6 +171,12 @@ public:
     }
   }
 
+  /// Turns every vector of a contact's history by R (a particle crossed a rotating seam). Laws
+  /// whose state holds vectors provide `static void rotate(state_type&, const Matrix3&)`.
+  static void rotate(state_type& s, const Eigen::Matrix<T, 3, 3>& R) {
+    rotate_impl(s, R, std::index_sequence_for<Laws...>{});
+  }
+
   /// Clears the history of an unbonded contact whose surfaces do not touch.
   static void release(state_type& s) { release_impl(s, std::index_sequence_for<Laws...>{}); }
 
@@ -185,6 +200,16 @@ private:
       return L::bonded(st);
     else
       return false;
+  }
+  template <std::size_t... I>
+  static void rotate_impl(state_type& s, const Eigen::Matrix<T, 3, 3>& R,
+                          std::index_sequence<I...>) {
+    (rotate_one<Laws>(std::get<I>(s), R), ...);
+  }
+  template <class L>
+  static void rotate_one(typename L::state_type& st, const Eigen::Matrix<T, 3, 3>& R) {
+    if constexpr (detail::has_rotate<L>::value)
+      L::rotate(st, R);
   }
   template <std::size_t... I> static void release_impl(state_type& s, std::index_sequence<I...>) {
     (release_one<Laws>(std::get<I>(s)), ...);

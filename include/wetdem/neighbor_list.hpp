@@ -9,7 +9,9 @@
 /// lower id first. Both depend only on positions and ids, so forces are summed in the same order
 /// whatever the storage order of the particles.
 
+#include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include "box.hpp"
@@ -20,6 +22,13 @@
 #include "particles.hpp"
 
 namespace wetdem {
+
+namespace detail {
+template <class D, class = void> struct rotating_domain : std::false_type {};
+template <class D> struct rotating_domain<D, std::enable_if_t<D::rotates>> : std::true_type {};
+template <class D, class = void> struct ghost_domain : std::false_type {};
+template <class D> struct ghost_domain<D, std::enable_if_t<D::uses_ghosts>> : std::true_type {};
+} // namespace detail
 
 /// A candidate pair for the list: storage indices of both particles and the partner's image.
 struct PairCandidate {
@@ -73,7 +82,7 @@ public:
   list_type& pairs() { return list_; }
   const list_type& pairs() const { return list_; }
   /// Particles in the traversal order of the last rebuild (cell by cell, by id in a cell).
-  const std::vector<Index>& order() const { return grid_.order(); }
+  const std::vector<Index>& order() const { return order_; }
   std::size_t rebuilds() const { return rebuilds_; }
 
   /// True when the list may miss a pair: some particle moved more than skin/2 since the last
@@ -93,11 +102,20 @@ public:
 
   /// Wraps periodic positions, bins particles and rebuilds the list, carrying history over.
   void rebuild(Particles<T>& p, const Domain& dom) {
-    dom.wrap(p);
+    if constexpr (detail::rotating_domain<Domain>::value)
+      dom.wrap(p, turned_);
+    else
+      dom.wrap(p);
     const T cutoff = T(2) * p.max_radius() + reach_ + skin_;
-    grid_.build(p.x, p.id, cutoff, dom);
-    find_candidates(p, dom);
-    assign(p, dom, candidates_);
+    if constexpr (detail::ghost_domain<Domain>::value) {
+      find_ghost_candidates(p, dom, cutoff);
+    } else {
+      grid_.build(p.x, p.id, cutoff, dom);
+      order_ = grid_.order();
+      find_candidates(p, dom);
+    }
+    assign_carrying(p, dom, candidates_);
+    turned_.clear();
     reference_ = p.x;
     ++rebuilds_;
   }
@@ -106,25 +124,13 @@ public:
   /// of pairs that stay and keeping every bonded pair that the candidates miss. Candidates must be
   /// unique unordered pairs; their orientation is normalised to id[i] < id[j] here.
   void assign(const Particles<T>& p, const Domain& dom, const std::vector<PairCandidate>& cand) {
-    old_.swap(list_);
-    list_.clear();
-    if constexpr (Model::stateless) {
-      for (const auto& c : cand)
-        push_oriented(p, dom, c, state_type{});
-    } else {
-      index_old(p.size());
-      for (const auto& c : cand) {
-        const bool flip = p.id[c.i] > p.id[c.j];
-        const Index a = flip ? c.j : c.i, b = flip ? c.i : c.j;
-        push_oriented(p, dom, c, carried(a, b));
-      }
-      for (std::size_t k = 0; k < old_.size(); ++k)
-        if (!matched_[k] && Model::bonded(old_.state[k]))
-          list_.push(old_.i[k], old_.j[k], dom.nearest_image(p.x[old_.i[k]], p.x[old_.j[k]]),
-                     old_.state[k]);
-    }
-    old_.clear();
+    turned_.clear();
+    assign_carrying(p, dom, cand);
   }
+
+  /// How each particle turned in the last wrap of a rotating domain (-1, 0, +1 per particle;
+  /// empty when none did). Walls use it to turn their contact history too.
+  const std::vector<std::int8_t>& turned() const { return last_turned_; }
 
   /// Follows a storage permutation of the particles (slot k now holds old slot order[k]).
   void permute(const std::vector<Index>& order) {
@@ -142,7 +148,41 @@ public:
   }
 
 private:
-  static ImageCode inverse(ImageCode c) { return ImageCode(8 - c); }
+  void assign_carrying(const Particles<T>& p, const Domain& dom,
+                       const std::vector<PairCandidate>& cand) {
+    old_.swap(list_);
+    list_.clear();
+    if constexpr (Model::stateless) {
+      for (const auto& c : cand)
+        push_oriented(p, dom, c, state_type{});
+    } else {
+      index_old(p.size());
+      for (const auto& c : cand) {
+        const bool flip = p.id[c.i] > p.id[c.j];
+        const Index a = flip ? c.j : c.i, b = flip ? c.i : c.j;
+        push_oriented(p, dom, c, carried(dom, a, b));
+      }
+      for (std::size_t k = 0; k < old_.size(); ++k)
+        if (!matched_[k] && Model::bonded(old_.state[k]))
+          list_.push(old_.i[k], old_.j[k], dom.nearest_image(p.x[old_.i[k]], p.x[old_.j[k]]),
+                     turn(dom, old_.i[k], old_.state[k]));
+    }
+    old_.clear();
+    last_turned_ = turned_;
+  }
+
+  /// History is kept in the frame of a pair's first particle: when a wrap turned that particle,
+  /// its history turns with it.
+  state_type turn(const Domain& dom, Index a, state_type s) const {
+    if constexpr (detail::rotating_domain<Domain>::value) {
+      if (!turned_.empty() && turned_[a] != 0)
+        Model::rotate(s, dom.rotation(turned_[a]));
+    } else {
+      (void)dom;
+      (void)a;
+    }
+    return s;
+  }
 
   void push_oriented(const Particles<T>& p, const Domain& dom, const PairCandidate& c,
                      const state_type& s) {
@@ -150,7 +190,7 @@ private:
     if (p.id[c.i] < p.id[c.j])
       list_.push(c.i, c.j, c.image, s);
     else
-      list_.push(c.j, c.i, inverse(c.image), s);
+      list_.push(c.j, c.i, dom.inverse(c.image), s);
   }
 
   void index_old(std::size_t n) {
@@ -164,12 +204,12 @@ private:
     }
   }
 
-  state_type carried(Index a, Index b) {
+  state_type carried(const Domain& dom, Index a, Index b) {
     constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
     for (std::size_t k = head_[a]; k != none; k = next_[k])
       if (old_.j[k] == b) {
         matched_[k] = 1;
-        return old_.state[k];
+        return turn(dom, a, old_.state[k]);
       }
     return state_type{};
   }
@@ -185,6 +225,14 @@ private:
 
   /// Pairs of cell (cx, cy, cz) with itself and with the 13 cells of its forward half-stencil.
   void scan_cell(const Particles<T>& p, const Domain& dom, int cx, int cy, int cz) {
+    for_stencil(cx, cy, cz, [&](std::size_t c, std::size_t nc, ImageCode code) {
+      pair_cells(p, dom, c, nc, code);
+    });
+  }
+
+  /// Calls fn(cell, neighbour cell, image code) for a cell and its forward half-stencil, wrapping
+  /// periodic directions of the grid (the code says which periodic copy the neighbour is).
+  template <class F> void for_stencil(int cx, int cy, int cz, F&& fn) const {
     const auto& dims = grid_.dims();
     const std::size_t c = cx + std::size_t(dims[0]) * (cy + std::size_t(dims[1]) * cz);
     for (int dz = 0; dz <= 1; ++dz)
@@ -204,10 +252,10 @@ private:
               outside = true;
             }
           }
-          if (outside || (dims[0] == 1 && dx != 0) || (dims[1] == 1 && dy != 0))
+          if (outside)
             continue;
           const std::size_t nc = k[0] + std::size_t(dims[0]) * (k[1] + std::size_t(dims[1]) * k[2]);
-          pair_cells(p, dom, c, nc, Box<T>::code(s[0], s[1]));
+          fn(c, nc, Box<T>::code(s[0], s[1]));
         }
   }
 
@@ -226,7 +274,77 @@ private:
     }
   }
 
+  /// Rotating domains with a seam: real particles and rotated images of those within one cutoff
+  /// of a face are binned together in an open grid; a pair of a real particle and an image is a
+  /// pair across the seam. Each such pair shows up from both sides and is kept from the side of
+  /// its lower id.
+  void find_ghost_candidates(const Particles<T>& p, const Domain& dom, T cutoff) {
+    ext_x_.clear();
+    ext_key_.clear();
+    ext_src_.clear();
+    ext_code_.clear();
+    auto push = [&](Index a, ImageCode c) {
+      ext_x_.push_back(dom.image_position(c, p.x[a]));
+      ext_key_.push_back((std::uint64_t(p.id[a]) << 2) | c);
+      ext_src_.push_back(a);
+      ext_code_.push_back(c);
+    };
+    for (Index a = 0; a < p.size(); ++a)
+      push(a, Domain::identity);
+    if (dom.has_seam())
+      for (Index a = 0; a < p.size(); ++a) {
+        if (dom.near_first_face(p.x[a], cutoff))
+          push(a, ImageCode(2));
+        if (dom.near_second_face(p.x[a], cutoff))
+          push(a, ImageCode(0));
+      }
+    grid_.build(ext_x_, ext_key_, cutoff, Box<T>());
+    order_.clear();
+    for (Index e : grid_.order())
+      if (ext_code_[e] == Domain::identity)
+        order_.push_back(ext_src_[e]);
+    candidates_.clear();
+    const auto& dims = grid_.dims();
+    for (int cz = 0; cz < dims[2]; ++cz)
+      for (int cy = 0; cy < dims[1]; ++cy)
+        for (int cx = 0; cx < dims[0]; ++cx)
+          for_stencil(cx, cy, cz, [&](std::size_t c, std::size_t nc, ImageCode) {
+            pair_ghost_cells(p, c, nc);
+          });
+  }
+
+  void pair_ghost_cells(const Particles<T>& p, std::size_t c, std::size_t nc) {
+    const auto& ord = grid_.order();
+    for (std::size_t u = grid_.begin(c); u < grid_.end(c); ++u) {
+      const Index e = ord[u];
+      const std::size_t first = nc == c ? u + 1 : grid_.begin(nc);
+      for (std::size_t q = first; q < grid_.end(nc); ++q) {
+        const Index f = ord[q];
+        const bool real_e = ext_code_[e] == Domain::identity;
+        const bool real_f = ext_code_[f] == Domain::identity;
+        const Index a = ext_src_[e], b = ext_src_[f];
+        if ((!real_e && !real_f) || a == b)
+          continue;
+        const T reach = p.r[a] + p.r[b] + reach_ + skin_;
+        if ((ext_x_[f] - ext_x_[e]).squaredNorm() >= reach * reach)
+          continue;
+        if (real_e && real_f)
+          candidates_.push_back({a, b, Domain::identity});
+        else if (real_e && p.id[a] < p.id[b])
+          candidates_.push_back({a, b, ext_code_[f]});
+        else if (real_f && p.id[b] < p.id[a])
+          candidates_.push_back({b, a, ext_code_[e]});
+      }
+    }
+  }
+
   T skin_, reach_;
+  std::vector<Index> order_;
+  std::vector<std::int8_t> turned_, last_turned_;
+  std::vector<Vec3<T>> ext_x_;
+  std::vector<std::uint64_t> ext_key_;
+  std::vector<Index> ext_src_;
+  std::vector<ImageCode> ext_code_;
   list_type list_, old_;
   detail::CellGrid<T> grid_;
   std::vector<PairCandidate> candidates_;

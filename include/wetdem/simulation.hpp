@@ -117,7 +117,16 @@ public:
   /// Rebuilds the contact lists now (e.g. before setting up initial liquid on them).
   void detect() {
     neighbors_.rebuild(particles_, domain_);
-    walls_.rebuild(particles_, neighbors_.order(), params_.skin + model_.reach());
+    const T reach = params_.skin + model_.reach();
+    if constexpr (detail::rotating_domain<Domain>::value) {
+      const auto& turned = neighbors_.turned();
+      walls_.rebuild(particles_, neighbors_.order(), reach, [&](Index a, auto& s) {
+        if (!turned.empty() && turned[a] != 0)
+          Model::rotate(s, domain_.rotation(turned[a]));
+      });
+    } else {
+      walls_.rebuild(particles_, neighbors_.order(), reach);
+    }
     liquid_.resize(particles_.size());
   }
 

@@ -81,6 +81,7 @@ public:
     s.spring.setZero();
   }
   static void release(state_type& s) { s.spring.setZero(); }
+  static void rotate(state_type& s, const Eigen::Matrix<T, 3, 3>& R) { s.spring = R * s.spring; }
 
 private:
   Params p_;

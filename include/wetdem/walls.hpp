@@ -104,11 +104,18 @@ public:
   }
 
   /// Rebuilds all wall lists, visiting particles in `order` (the neighbour list's traversal
-  /// order) so that contacts are listed independently of storage order.
+  /// order) so that contacts are listed independently of storage order. `skin` is the whole
+  /// distance beyond touching to cover (list skin plus law reach).
   void rebuild(const Particles<T>& p, const std::vector<Index>& order, T skin) {
-    // `skin` here is the whole distance beyond touching to cover (list skin plus law reach).
+    rebuild(p, order, skin, [](Index, state_type&) {});
+  }
+
+  /// As above; `turn(a, state)` is applied to the carried history of particle a's contacts
+  /// (after a rotating domain turned particles, see NeighborList::turned()).
+  template <class Turn>
+  void rebuild(const Particles<T>& p, const std::vector<Index>& order, T skin, Turn&& turn) {
     for_each_type(
-        [&](auto& walls, auto& list, auto) { rebuild_type(p, order, skin, walls, list); });
+        [&](auto& walls, auto& list, auto) { rebuild_type(p, order, skin, walls, list, turn); });
     travel_ = T(0);
   }
 
@@ -143,9 +150,9 @@ private:
     for_each_impl(fn, std::index_sequence_for<WallTypes...>{});
   }
 
-  template <class WV>
+  template <class WV, class Turn>
   void rebuild_type(const Particles<T>& p, const std::vector<Index>& order, T skin, WV& walls,
-                    list_type& list) {
+                    list_type& list, Turn& turn) {
     list_type old;
     old.swap(list);
     index_old(old, p.size());
@@ -153,11 +160,14 @@ private:
     for (Index a : order)
       for (std::uint32_t w = 0; w < walls.size(); ++w)
         if (walls[w].locate(p.x[a], p.r[a], skin, wp))
-          list.push(a, w, carried(old, a, w));
+          list.push(a, w, carried(old, a, w, turn));
     if constexpr (!Model::stateless)
       for (std::size_t k = 0; k < old.size(); ++k)
-        if (!matched_[k] && Model::bonded(old.state[k]))
-          list.push(old.particle[k], old.wall[k], old.state[k]);
+        if (!matched_[k] && Model::bonded(old.state[k])) {
+          state_type s = old.state[k];
+          turn(old.particle[k], s);
+          list.push(old.particle[k], old.wall[k], s);
+        }
   }
 
   void index_old(const list_type& old, std::size_t n) {
@@ -172,15 +182,19 @@ private:
     }
   }
 
-  state_type carried(const list_type& old, Index a, std::uint32_t w) {
+  template <class Turn>
+  state_type carried(const list_type& old, Index a, std::uint32_t w, Turn& turn) {
+    state_type s{};
     if constexpr (!Model::stateless) {
       for (std::size_t k = head_[a]; k != none; k = next_[k])
         if (old.wall[k] == w) {
           matched_[k] = 1;
-          return old.state[k];
+          s = old.state[k];
+          turn(a, s);
+          break;
         }
     }
-    return state_type{};
+    return s;
   }
 
   template <class Sink, class WV>

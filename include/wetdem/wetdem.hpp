@@ -21,4 +21,5 @@
 #include "sliding_friction.hpp"
 #include "velocity_verlet.hpp"
 #include "walls.hpp"
+#include "wedge.hpp"
 #include "willett_capillary.hpp"

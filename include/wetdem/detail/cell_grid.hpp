@@ -19,10 +19,10 @@ namespace wetdem::detail {
 
 template <class T> class CellGrid {
 public:
-  /// Bins particles positions x (ids `id`) into cells of width >= cutoff. Periodic directions span
-  /// the domain; open ones span the particles. Periodic directions need >= 3 cells.
-  template <class Domain>
-  void build(const std::vector<Vec3<T>>& x, const std::vector<ParticleId>& id, T cutoff,
+  /// Bins positions x (sort keys `id`, unique) into cells of width >= cutoff. Periodic directions
+  /// span the domain; open ones span the particles. Periodic directions need >= 3 cells.
+  template <class Key, class Domain>
+  void build(const std::vector<Vec3<T>>& x, const std::vector<Key>& id, T cutoff,
              const Domain& dom) {
     const std::size_t n = x.size();
     for (int d = 0; d < 3; ++d) {

@@ -1,0 +1,130 @@
+// Angular periodic boundaries: a wedge of the cell, with particles, their contact history and
+// their liquid crossing the seam.
+
+#include "catch_compat.hpp"
+
+#include <cmath>
+#include <random>
+
+#include <wetdem/wetdem.hpp>
+
+using namespace wetdem;
+
+namespace {
+
+using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
+using Cap = WillettCapillary<>;
+constexpr double r = 1.1e-3;
+
+/// A small cluster orbiting the axis at radius ~ 60 mm, spinning and tumbling, with bridges and
+/// friction; seeded so it is the same in every run.
+template <class Sim> void fill(Sim& sim, double phi0) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto& p = sim.particles();
+  const double R0 = 0.06, speed = 0.5;
+  for (int k = 0; k < 12; ++k) {
+    const double a = phi0 + (k % 4) * 2.05 * r / R0, z = (k / 4) * 2.05 * r;
+    const Vec3<double> x(R0 * std::cos(a), R0 * std::sin(a), z);
+    const Vec3<double> t(-std::sin(a), std::cos(a), 0); // azimuthal direction
+    p.add(x, r * (1 + 0.1 * u(rng)), 2000, Motion::free,
+          speed * t + Vec3<double>(0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng)),
+          Vec3<double>(20 * u(rng), 20 * u(rng), 20 * u(rng)));
+  }
+}
+
+template <class Sim> typename Sim::Params params() {
+  typename Sim::Params sp;
+  sp.dt = 1e-5;
+  sp.skin = 0.2e-3;
+  sp.gravity.setZero();
+  return sp;
+}
+
+Wet model() {
+  return Wet(LinearViscoelastic<>{}, Cap{},
+             SlidingFriction<>(SlidingFriction<>::for_normal(0.3, 120, 5e-3)));
+}
+
+double lz(const Particles<double>& p) {
+  return angular_momentum(p)[2];
+}
+
+} // namespace
+
+TEST_CASE("a wedge maps particles, history and liquid across its seam", "[wedge]") {
+  const double angle = pi<double> / 6; // 30 degrees
+  using Open = Simulation<Wet, Box<>, WallTypes<>, LiquidMigration<>>;
+  using Cut = Simulation<Wet, Wedge<>, WallTypes<>, LiquidMigration<>>;
+  Open open(model(), params<Open>());
+  Cut cut(model(), params<Cut>(), Wedge<>(angle));
+  // Start just before the far face (theta = 30 deg), orbiting towards it: the cluster crosses the
+  // seam while its bridges and springs are loaded.
+  fill(open, angle - 0.06);
+  fill(cut, angle - 0.06);
+  for (auto* liquid : {&open.liquid(), &cut.liquid()}) {
+    liquid->resize(12);
+    for (auto& v : liquid->film)
+      v = 30e-12;
+  }
+  const double L0 = lz(cut.particles());
+  double total0 = 0;
+  std::size_t crossings = 0, events = 0;
+  for (int step = 0; step < 4000; ++step) {
+    open.step();
+    cut.step();
+    events += cut.pair_events().size();
+    for (auto t : cut.neighbors().turned())
+      crossings += t != 0;
+    if (step == 0)
+      total0 = cut.liquid().balance<Wet>(cut.neighbors().pairs(), cut.walls()).total();
+  }
+  REQUIRE(crossings >= 12); // every particle went through the seam
+  REQUIRE(events > 0);      // bridges formed (and maybe ruptured) on the way
+
+  // The wedge run is the open run seen through rotations by multiples of the angle: positions,
+  // velocities, spins, films, all to round-off.
+  const auto& a = open.particles();
+  const auto& b = cut.particles();
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const double turn = std::round((Wedge<>::azimuth(a.x[k]) - Wedge<>::azimuth(b.x[k])) / angle);
+    const auto R = Wedge<>::rotation_z(turn * angle);
+    const double theta = Wedge<>::azimuth(b.x[k]);
+    CHECK(theta < angle + 1e-9);
+    CHECK((R * b.x[k] - a.x[k]).norm() < 1e-9 * a.x[k].norm());
+    CHECK((R * b.v[k] - a.v[k]).norm() < 1e-7 * a.v[k].norm());
+    CHECK((R * b.w[k] - a.w[k]).norm() < 1e-7 * (1 + a.w[k].norm()));
+    CHECK(cut.liquid().film[k] == Approx(open.liquid().film[k]).margin(1e-20));
+  }
+  // Angular momentum about the axis and total liquid are conserved across the seam.
+  CHECK(lz(b) == Approx(L0).epsilon(1e-12));
+  CHECK(lz(b) == Approx(lz(a)).epsilon(1e-12));
+  const auto balance = cut.liquid().balance<Wet>(cut.neighbors().pairs(), cut.walls());
+  CHECK(balance.total() == Approx(total0).epsilon(1e-13));
+  CHECK(balance.pair_bridges ==
+        Approx(open.liquid().balance<Wet>(open.neighbors().pairs(), open.walls()).pair_bridges)
+            .epsilon(1e-12));
+}
+
+TEST_CASE("a wedge finds pairs across its seam through the rotated image", "[wedge]") {
+  using Dry = ContactModel<LinearViscoelastic<>>;
+  const double angle = pi<double> / 6;
+  const Wedge<> wedge(angle);
+  Particles<> p;
+  // Two spheres at radius 50 mm, one just inside each face, 0.5 mm apart across the seam.
+  const double R = 0.05, gap_angle = (2 * r + 0.5e-3) / R;
+  p.add({R * std::cos(0.5 * gap_angle), R * std::sin(0.5 * gap_angle), 0}, r, 2000);
+  p.add({R * std::cos(angle - 0.5 * gap_angle), R * std::sin(angle - 0.5 * gap_angle), 0}, r, 2000);
+  p.add({R * std::cos(angle / 2), R * std::sin(angle / 2), 0}, r, 2000); // far from both
+  NeighborList<Dry, Wedge<>> list(1e-3);
+  list.rebuild(p, wedge);
+  REQUIRE(list.pairs().size() == 1);
+  const auto& l = list.pairs();
+  const Vec3<double> image = wedge.image_position(l.image[0], p.x[l.j[0]]);
+  // The chord between them across the seam, worked out from the angles.
+  CHECK((image - p.x[l.i[0]]).norm() == Approx(2 * R * std::sin(0.5 * gap_angle)).epsilon(1e-12));
+  // Nothing leaves the wedge, and the full circle has no seam at all.
+  CHECK_FALSE(Wedge<>(2 * pi<double>).has_seam());
+  CHECK_THROWS_AS(Wedge<>(0.0), std::invalid_argument);
+  CHECK_THROWS_AS(Wedge<>(7.0), std::invalid_argument);
+}
