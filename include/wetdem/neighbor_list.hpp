@@ -84,6 +84,18 @@ public:
   /// Particles in the traversal order of the last rebuild (cell by cell, by id in a cell).
   const std::vector<Index>& order() const { return order_; }
   std::size_t rebuilds() const { return rebuilds_; }
+  /// Positions at the last rebuild (the skin criterion measures travel from them).
+  const std::vector<Vec3<T>>& reference() const { return reference_; }
+
+  /// Restores a saved list exactly (for checkpoints): pairs with history, the positions of the
+  /// last rebuild and the rebuild count.
+  void restore(list_type list, std::vector<Vec3<T>> reference, std::size_t rebuilds) {
+    list_.swap(list);
+    reference_.swap(reference);
+    rebuilds_ = rebuilds;
+    turned_.clear();
+    last_turned_.clear();
+  }
 
   /// True when the list may miss a pair: some particle moved more than skin/2 since the last
   /// rebuild (minus `extra_travel`, how far walls moved), or the particle count changed.

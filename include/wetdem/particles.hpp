@@ -91,6 +91,10 @@ public:
   /// Moment of inertia of particle i (solid sphere).
   T inertia(Index i) const { return T(2) / T(5) * m[i] * r[i] * r[i]; }
 
+  /// The id the next added particle gets (for checkpoints).
+  ParticleId next_id() const { return next_id_; }
+  void set_next_id(ParticleId n) { next_id_ = n; }
+
   T max_radius() const { return r.empty() ? T(0) : *std::max_element(r.begin(), r.end()); }
 
   /// Sets every force to gravity (m g on free particles, nothing on others) and every torque to 0.

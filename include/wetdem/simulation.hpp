@@ -82,6 +82,15 @@ public:
   const Params& params() const { return params_; }
   T time() const { return time_; }
   std::uint64_t steps() const { return steps_; }
+  /// Whether the forces in the particle store belong to the current positions (so the next step
+  /// does not evaluate them first).
+  bool primed() const { return primed_; }
+  /// Restores the clock of a saved run (for checkpoints).
+  void restore_clock(T time, std::uint64_t steps, bool primed) {
+    time_ = time;
+    steps_ = steps;
+    primed_ = primed;
+  }
 
   /// Advances one time step. The first step (and the first after invalidate()) first evaluates
   /// the forces at the current positions, with dt = 0 for contact history, since velocity Verlet

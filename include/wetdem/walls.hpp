@@ -91,6 +91,18 @@ public:
 
   /// How far any wall surface has moved along its normal since the last rebuild.
   T travel() const { return travel_; }
+  void set_travel(T t) { travel_ = t; }
+
+  /// Calls fn(walls, contact list, loads) for each wall type in order (for checkpoints and
+  /// output): the vector of walls of that type, their contacts and their last loads.
+  template <class F> void each_type(F&& fn) {
+    for_each_type(
+        [&](auto& walls, auto& list, auto K) { fn(walls, list, loads_[decltype(K)::value]); });
+  }
+  template <class F> void each_type(F&& fn) const {
+    const_cast<Walls*>(this)->each_type(
+        [&](const auto& walls, const auto& list, const auto& loads) { fn(walls, list, loads); });
+  }
 
   void move(T dt) {
     T fastest = T(0);
