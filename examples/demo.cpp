@@ -82,12 +82,14 @@ void pour(int n) {
   // Potential energy above the resting height of each particle on the floor.
   auto e_pot = [&] {
     double e = 0;
-    for (std::size_t k = 0; k < p.size(); ++k) e += p.m[k] * 9.81 * (p.x[k][2] - p.r[k]);
+    for (std::size_t k = 0; k < p.size(); ++k)
+      e += p.m[k] * 9.81 * (p.x[k][2] - p.r[k]);
     return e;
   };
   std::size_t steps = 0;
   auto report = [&](const char* phase) {
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("   %-7s t = %.2f s  E_kin/E_pot = %.1e  (%.2e particle-steps/s)\n", phase,
                 sim.time(), kinetic_energy(p) / e_pot(), double(p.size()) * double(steps) / secs);
   };
@@ -95,7 +97,8 @@ void pour(int n) {
     sim.step();
     if (++steps % 5000 == 0) {
       report("pour");
-      if (sim.time() > 0.2 && kinetic_energy(p) / e_pot() < 1e-3) break;
+      if (sim.time() > 0.2 && kinetic_energy(p) / e_pot() < 1e-3)
+        break;
     }
   }
 
@@ -117,13 +120,15 @@ void pour(int n) {
   std::size_t dry = 0, full = 0, wet = 0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const auto& b = Wet::state_of<WillettCapillary<>>(pairs.state[k]);
-    if (!WillettCapillary<>::bonded(b)) continue;
+    if (!WillettCapillary<>::bonded(b))
+      continue;
     b.volume == 0 ? ++dry : ++wet;
     full += b.volume >= 40e-12;
   }
   const auto balance = sim.liquid().balance<Wet>(pairs, sim.walls());
   double top = 0;
-  for (std::size_t k = 0; k < p.size(); ++k) top = std::max(top, p.x[k][2] + p.r[k]);
+  for (std::size_t k = 0; k < p.size(); ++k)
+    top = std::max(top, p.x[k][2] + p.r[k]);
   std::printf("   after 0.2 s wet: bed height %.1f mm; %zu wet bridges (%zu at V_max), %zu dry "
               "contacts; %zu bridge events\n",
               top * 1e3, wet, full, dry, events);

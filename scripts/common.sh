@@ -6,7 +6,7 @@ BUILD_DIR="${BUILD_DIR:-${WETDEM_ROOT}/build}"
 BUILD_TYPE="Release"
 JOBS="$(nproc 2>/dev/null || echo 2)"
 
-WETDEM_DEBIAN_PACKAGES=(cmake g++ make libeigen3-dev catch2 libbenchmark-dev)
+WETDEM_DEBIAN_PACKAGES=(cmake g++ make libeigen3-dev catch2 libbenchmark-dev libcli11-dev)
 
 die() {
   echo "error: $*" >&2

@@ -128,3 +128,22 @@ TEST_CASE("a wedge finds pairs across its seam through the rotated image", "[wed
   CHECK_THROWS_AS(Wedge<>(0.0), std::invalid_argument);
   CHECK_THROWS_AS(Wedge<>(7.0), std::invalid_argument);
 }
+
+TEST_CASE("a wedge too narrow for the interaction range is rejected clearly", "[wedge]") {
+  // At 15 mm from the axis a 10 degree wedge is 2.6 mm wide, less than two interaction cutoffs:
+  // a particle there could meet its own image.
+  using Dry = ContactModel<LinearViscoelastic<>>;
+  const Wedge<> wedge(10 * pi<double> / 180);
+  Particles<> p;
+  p.add({0.015 * std::cos(0.08), 0.015 * std::sin(0.08), 0}, r, 2000);
+  NeighborList<Dry, Wedge<>> list(0.2e-3);
+  try {
+    list.rebuild(p, wedge);
+    FAIL("no error for a too narrow wedge");
+  } catch (const std::invalid_argument& e) {
+    CHECK(std::string(e.what()).find("wedge width") != std::string::npos);
+  }
+  // Far enough from the axis the same wedge is fine.
+  p.x[0] = Vec3<double>(0.06 * std::cos(0.08), 0.06 * std::sin(0.08), 0);
+  CHECK_NOTHROW(list.rebuild(p, wedge));
+}

@@ -6,9 +6,11 @@
 /// surface faces +z (particles above it) and may rotate about the axis with omega; its velocity
 /// at the contact point is omega z x (point - axis).
 ///
-/// A particle belongs to the section under its centre, so at the split line it passes from one
-/// part to the other at once (the contact, with its history, changes wall). The gap at the split
-/// is zero, as in the paper's cell. See plane_wall.hpp for the wall duck-type.
+/// A particle touches the section under its centre, so at the split line it passes from one part
+/// to the other at once: its contact with the old section ends there (friction history and any
+/// bridge with it: the bridge's liquid returns to the film) and one with the new section begins.
+/// Both contacts are listed near the split (see near()). The gap at the split is zero, as in the
+/// paper's cell. See plane_wall.hpp for the wall duck-type.
 
 #include <cmath>
 #include <limits>
@@ -42,6 +44,14 @@ public:
   T omega() const { return omega_; }
   T angle() const { return angle_; }
   void set_omega(T omega) { omega_ = omega; }
+
+  /// List test: also particles up to r + reach beyond either radial edge, so that a particle
+  /// crossing the split already has its contact with the next section listed.
+  bool near(const Vec3<T>& x, T r, T reach) const {
+    const T dx = x[0] - axis_x_, dy = x[1] - axis_y_;
+    const T rho = std::sqrt(dx * dx + dy * dy), h = x[2] - height_;
+    return rho >= inner_ - r - reach && rho < outer_ + r + reach && h <= r + reach && h >= -r;
+  }
 
   bool locate(const Vec3<T>& x, T r, T reach, WallPoint<T>& out) const {
     const T dx = x[0] - axis_x_, dy = x[1] - axis_y_;

@@ -2,8 +2,8 @@
 /// \file initial_liquid.hpp
 /// How liquid is put into a dry, relaxed packing (paper Sec. II D).
 ///   Initial condition A: every particle gets a film V_f0; bridges then form at the contacts that
-///     exist, one after another in a random (seeded) order, each by eq. 4. This produces the spikes
-///     at multiples of V_f0 - V_max that the paper reports for its initial histogram.
+///     exist, one after another in a random (seeded) order, each by eq. 4. With equal films and
+///     the V_max cap this leaves the spikes in the initial histogram that the paper reports.
 ///   Initial condition B: the same total liquid spread evenly over all pairs whose gap is within
 ///     the rupture distance S_c(V_b0), V_b0 = total / pairs(S_c(V_b0)), solved as a fixed point.
 
@@ -55,18 +55,8 @@ std::size_t wet_films_then_bridges(const Model& model, const Particles<T>& p,
     if (detail::pair_gap(p, dom, pairs.i[k], pairs.j[k], pairs.image[k]) < T(0))
       touching.push_back(k);
   detail::shuffle(touching, seed);
-  const T vmin = liquid.params().min_volume, vmax = liquid.params().max_volume;
-  for (std::size_t k : touching) {
-    const Index a = pairs.i[k], b = pairs.j[k];
-    auto& s = Model::template state_of<Cap>(pairs.state[k]);
-    const T oa = std::max(liquid.film[a] - vmin, T(0)), ob = std::max(liquid.film[b] - vmin, T(0));
-    const T room = Cap::bonded(s) ? std::max(vmax - s.volume, T(0)) : vmax;
-    const T take = std::min(oa + ob, room);
-    const T take_a = oa + ob > T(0) ? take * (oa / (oa + ob)) : T(0);
-    liquid.film[a] -= take_a;
-    liquid.film[b] -= take - take_a;
-    cap.set_volume(s, (Cap::bonded(s) ? s.volume : T(0)) + take, p.r[a], p.r[b], false);
-  }
+  for (std::size_t k : touching)
+    liquid.form(cap, p, Model::template state_of<Cap>(pairs.state[k]), pairs.i[k], pairs.j[k]);
   return touching.size();
 }
 

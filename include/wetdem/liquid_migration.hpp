@@ -136,8 +136,8 @@ public:
     return b;
   }
 
-  /// Per particle: its film and its share of bridge liquid (half of each particle bridge, all of
-  /// each wall bridge).
+  /// Per particle: its share of bridge liquid (half of each particle bridge, all of each wall
+  /// bridge); its film is `film`.
   template <class Model, class WallSet>
   std::vector<T> bridge_share(std::size_t n, const PairList<typename Model::state_type>& pairs,
                               const WallSet& walls) const {
@@ -152,6 +152,15 @@ public:
         share[list.particle[k]] += bridge<Model>(list.state[k]).volume;
     });
     return share;
+  }
+
+  /// Eq. 4 for one pair bridge now, from the films as they are (adds to what it holds, up to
+  /// V_max). For set-up, e.g. initial condition A.
+  template <class B>
+  void form(const Capillary& cap, const Particles<T>& p, B& bridge_state, Index a, Index b) {
+    if (!Capillary::bonded(bridge_state))
+      cap.set_volume(bridge_state, T(0), p.r[a], p.r[b], false);
+    fill_pair(cap, p, bridge_state, a, b, available(a), available(b));
   }
 
 private:
@@ -246,25 +255,27 @@ private:
         }
       }
     }
-    for (std::size_t m = 0; m < p.size(); ++m)
-      for (std::size_t q = start_[m]; q < start_[m + 1]; ++q) {
-        const std::size_t k = adjacent_[q];
-        const Index a = pairs.i[k], b = pairs.j[k];
-        if (m != a && marked_[a])
-          continue; // a pair fed from both ends is settled once, from a
-        const T from_a = marked_[a] ? give_[a] : T(0), from_b = marked_[b] ? give_[b] : T(0);
-        auto& s = bridge<Model>(pairs.state[k]);
-        const T total = s.volume + from_a + from_b;
-        if (total > p_.max_volume) {
-          const T excess = total - p_.max_volume;
-          const T to_a = excess * from_a / (from_a + from_b);
-          film[a] += to_a;
-          film[b] += excess - to_a;
-          cap.set_volume(s, p_.max_volume, p.r[a], p.r[b], false);
-        } else {
-          cap.set_volume(s, total, p.r[a], p.r[b], false);
-        }
+    // Settle every receiving bridge once, in list order (so overflow reaches films in an order
+    // independent of storage).
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const Index a = pairs.i[k], b = pairs.j[k];
+      if (!(marked_[a] | marked_[b]) || !receives<Model>(pairs.state[k]))
+        continue;
+      const T from_a = marked_[a] ? give_[a] : T(0), from_b = marked_[b] ? give_[b] : T(0);
+      if (!(from_a + from_b > T(0)))
+        continue;
+      auto& s = bridge<Model>(pairs.state[k]);
+      const T total = s.volume + from_a + from_b;
+      if (total > p_.max_volume) {
+        const T excess = total - p_.max_volume;
+        const T to_a = excess * (from_a / (from_a + from_b));
+        film[a] += to_a;
+        film[b] += excess - to_a;
+        cap.set_volume(s, p_.max_volume, p.r[a], p.r[b], false);
+      } else {
+        cap.set_volume(s, total, p.r[a], p.r[b], false);
       }
+    }
   }
 
   template <class Model, class WallSet>
@@ -293,8 +304,8 @@ private:
         offer_[m] = available(Index(m)) / T(new_[m]);
     for (const auto& e : pair_events)
       if (e.kind == EventKind::formed)
-        fill<Model>(cap, p, bridge<Model>(pairs.state[e.contact]), pairs.i[e.contact],
-                    pairs.j[e.contact], offer_[pairs.i[e.contact]], offer_[pairs.j[e.contact]]);
+        fill_pair(cap, p, bridge<Model>(pairs.state[e.contact]), pairs.i[e.contact],
+                  pairs.j[e.contact], offer_[pairs.i[e.contact]], offer_[pairs.j[e.contact]]);
     for (const auto& e : wall_events)
       if (e.kind == EventKind::formed)
         wall_slot(walls, e.contact, [&](auto& list, std::size_t k) {
@@ -304,17 +315,22 @@ private:
   }
 
   /// Eq. 4 for one pair bridge, with films offering oa and ob.
-  template <class Model, class B>
-  void fill(const Capillary& cap, const Particles<T>& p, B& s, Index a, Index b, T oa, T ob) {
+  template <class B>
+  void fill_pair(const Capillary& cap, const Particles<T>& p, B& s, Index a, Index b, T oa, T ob) {
     const T room = std::max(p_.max_volume - s.volume, T(0));
     const T offered = oa + ob;
     if (offered > T(0) && room > T(0)) {
       const T take = std::min(offered, room);
-      const T take_a = take * (oa / offered);
-      const T take_b = take - take_a;
+      // Neither film gives more than it offered, and the bridge never ends above V_max: what
+      // rounding would put beyond either goes back to film a.
+      const T take_a = std::min(take * (oa / offered), oa);
+      const T take_b = std::min(take - take_a, ob);
       film[a] -= take_a;
       film[b] -= take_b;
-      cap.set_volume(s, s.volume + (take_a + take_b), p.r[a], p.r[b], false);
+      const T filled = s.volume + (take_a + take_b);
+      const T kept = std::min(filled, p_.max_volume);
+      film[a] += filled - kept;
+      cap.set_volume(s, kept, p.r[a], p.r[b], false);
     }
   }
 
@@ -323,7 +339,9 @@ private:
     const T take = std::min(oa, std::max(p_.max_volume - s.volume, T(0)));
     if (take > T(0)) {
       film[a] -= take;
-      cap.set_volume(s, s.volume + take, p.r[a], T(0), true);
+      const T filled = s.volume + take, kept = std::min(filled, p_.max_volume);
+      film[a] += filled - kept;
+      cap.set_volume(s, kept, p.r[a], T(0), true);
     }
   }
 
@@ -337,8 +355,7 @@ private:
     for (const auto& e : pair_events) {
       const Index a = pairs.i[e.contact], b = pairs.j[e.contact];
       if (e.kind == EventKind::formed) {
-        fill<Model>(cap, p, bridge<Model>(pairs.state[e.contact]), a, b, available(a),
-                    available(b));
+        fill_pair(cap, p, bridge<Model>(pairs.state[e.contact]), a, b, available(a), available(b));
         continue;
       }
       for (Index m : {a, b})

@@ -169,18 +169,59 @@ private:
         push_oriented(p, dom, c, state_type{});
     } else {
       index_old(p.size());
-      for (const auto& c : cand) {
-        const bool flip = p.id[c.i] > p.id[c.j];
-        const Index a = flip ? c.j : c.i, b = flip ? c.i : c.j;
-        push_oriented(p, dom, c, carried(dom, a, b));
+      // Two passes, so that an entry seen through the same image is never taken by another image
+      // of the same pair first: exact matches, then any remaining entry of the pair.
+      source_.assign(cand.size(), none_);
+      for (int pass = 0; pass < 2; ++pass)
+        for (std::size_t q = 0; q < cand.size(); ++q) {
+          if (source_[q] != none_)
+            continue;
+          const auto& c = cand[q];
+          const bool flip = p.id[c.i] > p.id[c.j];
+          const Index a = flip ? c.j : c.i, b = flip ? c.i : c.j;
+          source_[q] = find_old(dom, a, b, flip ? dom.inverse(c.image) : c.image, pass == 1);
+        }
+      for (std::size_t q = 0; q < cand.size(); ++q) {
+        const auto& c = cand[q];
+        const Index a = p.id[c.i] > p.id[c.j] ? c.j : c.i;
+        push_oriented(p, dom, c,
+                      source_[q] == none_ ? state_type{} : turn(dom, a, old_.state[source_[q]]));
       }
       for (std::size_t k = 0; k < old_.size(); ++k)
         if (!matched_[k] && Model::bonded(old_.state[k]))
-          list_.push(old_.i[k], old_.j[k], dom.nearest_image(p.x[old_.i[k]], p.x[old_.j[k]]),
+          list_.push(old_.i[k], old_.j[k], kept_image(p, dom, k),
                      turn(dom, old_.i[k], old_.state[k]));
     }
     old_.clear();
     last_turned_ = turned_;
+  }
+
+  /// The image code of old entry k after this rebuild's wrap: a rotating domain turned i by t_i
+  /// and j by t_j, so the same image of j is now s - t_j + t_i turns away. Translating domains
+  /// keep codes only up to the wrap; they return the old code (their kept pairs take the nearest
+  /// image, which is the only one in range there).
+  ImageCode moved_image(const Domain& dom, std::size_t k) const {
+    if constexpr (detail::rotating_domain<Domain>::value) {
+      if (turned_.empty())
+        return old_.image[k];
+      const int s =
+          int(old_.image[k]) - int(Domain::identity) - turned_[old_.j[k]] + turned_[old_.i[k]];
+      if (s >= -1 && s <= 1)
+        return ImageCode(int(Domain::identity) + s);
+      return ImageCode(255);
+    } else {
+      (void)dom;
+      return old_.image[k];
+    }
+  }
+
+  ImageCode kept_image(const Particles<T>& p, const Domain& dom, std::size_t k) const {
+    if constexpr (detail::rotating_domain<Domain>::value) {
+      const ImageCode c = moved_image(dom, k);
+      if (c != ImageCode(255))
+        return c;
+    }
+    return dom.nearest_image(p.x[old_.i[k]], p.x[old_.j[k]]);
   }
 
   /// History is kept in the frame of a pair's first particle: when a wrap turned that particle,
@@ -216,14 +257,17 @@ private:
     }
   }
 
-  state_type carried(const Domain& dom, Index a, Index b) {
-    constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
-    for (std::size_t k = head_[a]; k != none; k = next_[k])
-      if (old_.j[k] == b) {
+  /// The unmatched old entry of pair (a, b) seen through `image` (or, if `any_image`, through
+  /// any image: the image changes when a wrap moves a particle), marked matched; none_ if there is
+  /// none. Matching each old entry once keeps a pair listed through two images (possible in very
+  /// narrow wedges) from sharing, and so duplicating, one history.
+  std::size_t find_old(const Domain& dom, Index a, Index b, ImageCode image, bool any_image) {
+    for (std::size_t k = head_[a]; k != none_; k = next_[k])
+      if (old_.j[k] == b && !matched_[k] && (any_image || moved_image(dom, k) == image)) {
         matched_[k] = 1;
-        return turn(dom, a, old_.state[k]);
+        return k;
       }
-    return state_type{};
+    return none_;
   }
 
   void find_candidates(const Particles<T>& p, const Domain& dom) {
@@ -305,9 +349,18 @@ private:
       push(a, Domain::identity);
     if (dom.has_seam())
       for (Index a = 0; a < p.size(); ++a) {
-        if (dom.near_first_face(p.x[a], cutoff))
+        const bool first = dom.near_first_face(p.x[a], cutoff);
+        const bool second = dom.near_second_face(p.x[a], cutoff);
+        // Within one cutoff of both faces a particle could meet its own image, or a partner
+        // through two turns of the seam: the wedge is too narrow there.
+        if (first && second)
+          detail::invalid("wedge width at the radius of a particle",
+                          dom.angle() * std::hypot(p.x[a][0], p.x[a][1]),
+                          ">= 2 interaction cutoffs (2 r_max + reach + skin) everywhere; widen "
+                          "the wedge or keep particles further from the axis");
+        if (first)
           push(a, ImageCode(2));
-        if (dom.near_second_face(p.x[a], cutoff))
+        if (second)
           push(a, ImageCode(0));
       }
     grid_.build(ext_x_, ext_key_, cutoff, Box<T>());
@@ -350,6 +403,8 @@ private:
     }
   }
 
+  static constexpr std::size_t none_ = std::numeric_limits<std::size_t>::max();
+  std::vector<std::size_t> source_;
   T skin_, reach_;
   std::vector<Index> order_;
   std::vector<std::int8_t> turned_, last_turned_;

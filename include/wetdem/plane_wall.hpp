@@ -9,6 +9,8 @@
 ///   at
 ///     x of radius r is within `reach` of the surface, filling the normal (from the centre towards
 ///     the wall), the centre-surface distance and the wall's velocity at the contact point;
+///   - optionally `bool near(const Vec3<T>& x, T r, T reach) const`: the test used when lists are
+///     built, where it may be wider than locate() (walls with edges list particles near an edge);
 ///   - `void move(T dt)` advances prescribed motion; `T normal_speed() const` bounds how fast the
 ///     surface moves along its normal (for the neighbour-list skin).
 

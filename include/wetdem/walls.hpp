@@ -18,6 +18,14 @@
 
 namespace wetdem {
 
+namespace detail {
+template <class W, class = void> struct has_near : std::false_type {};
+template <class W>
+struct has_near<W, std::void_t<decltype(std::declval<const W&>().near(
+                       std::declval<const Vec3<typename W::scalar>&>(), typename W::scalar(),
+                       typename W::scalar()))>> : std::true_type {};
+} // namespace detail
+
 /// Contacts of particles with the walls of one type.
 template <class State> struct WallContactList {
   std::vector<Index> particle;     ///< storage index of the particle
@@ -171,7 +179,7 @@ private:
     WallPoint<T> wp;
     for (Index a : order)
       for (std::uint32_t w = 0; w < walls.size(); ++w)
-        if (walls[w].locate(p.x[a], p.r[a], skin, wp))
+        if (near(walls[w], p.x[a], p.r[a], skin, wp))
           list.push(a, w, carried(old, a, w, turn));
     if constexpr (!Model::stateless)
       for (std::size_t k = 0; k < old.size(); ++k)
@@ -241,6 +249,14 @@ private:
       if constexpr (Model::has_tangential)
         p.torque[a] += wp.distance * c.n.cross(f.tangential);
     }
+  }
+
+  template <class W>
+  static bool near(const W& wall, const Vec3<T>& x, T r, T reach, WallPoint<T>& wp) {
+    if constexpr (detail::has_near<W>::value)
+      return wall.near(x, r, reach);
+    else
+      return wall.locate(x, r, reach, wp);
   }
 
   template <class Sink>

@@ -20,6 +20,7 @@
 #include "simulation.hpp"
 #include "sliding_friction.hpp"
 #include "velocity_verlet.hpp"
+#include "vtk_output.hpp"
 #include "walls.hpp"
 #include "wedge.hpp"
 #include "willett_capillary.hpp"

@@ -1,0 +1,493 @@
+// The split-bottom ring shear cell of "Liquid redistribution in sheared wet granular media"
+// (Sec. II A, II D): spheres poured dry into a wedge (or the full ring) between a fixed inner and a
+// rotating outer cylinder over a bottom split at R_s, relaxed, wetted by initial condition A or B,
+// then sheared. Every option has the paper's value as default; `--help` lists them.
+//
+//   wetdem_split_bottom                       30 degree wedge, ~11,000 particles, gamma_g = 2
+//   wetdem_split_bottom --quick               a shallow wedge, short shear, for a quick look
+//   wetdem_split_bottom --config my.ini       options from a file (written back as config.ini)
+//   wetdem_split_bottom --angle 360 ...       the full cell (N ~ 133,892)
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include <wetdem/wetdem.hpp>
+
+using namespace wetdem;
+
+namespace {
+
+using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
+using Cap = WillettCapillary<>;
+using Sim = Simulation<Wet, Wedge<>, WallTypes<CylinderWall<>, AnnulusWall<>>, LiquidMigration<>>;
+
+/// Every setting of a run, in SI units unless the name says otherwise.
+struct Config {
+  // Geometry (Sec. II A)
+  double outer_radius = 0.110, inner_radius = 0.0147, split_radius = 0.085;
+  double rotation = 0.19;     // Omega [rev/s] of the outer cylinder and outer bottom
+  double angle_deg = 30;      // wedge opening [deg]; 360 is the full cell
+  double fill_height = 0.040; // H [m], sets the particle count unless `particles` is given
+  long particles = 0;         // 0: derived from fill_height
+  double solid_fraction = 0.6;
+  // Particles and contacts (Sec. II B, Table I)
+  double mean_radius = 1.1e-3, density = 2000;
+  double stiffness = 120, damping = 5e-3, friction = 0.01;
+  double surface_tension = 0.01, contact_angle_deg = 20;
+  // Liquid (Sec. II C-D)
+  double film_volume = 50e-12, beta = 0.03;
+  std::string initial = "A";
+  // Run control
+  double steps_per_collision = 50, skin = 0.2e-3;
+  double relax_ratio = 1e-3, max_pour_time = 2.0;
+  double shear_strain = 2.0; // global shear gamma_g to reach
+  double snapshot_interval = 0.05, series_interval = 0.005;
+  std::string output = "split_bottom_output";
+  unsigned seed = 1;
+  bool quick = false;
+};
+
+double mean_pair_mass(const Config& c) {
+  const double m = c.density * 4.0 / 3.0 * pi<double> * std::pow(c.mean_radius, 3);
+  return m / 2;
+}
+
+/// Radii are uniform in [r_min, 2 r_min] with mean r_p: r_min = 2 r_p / 3.
+double min_radius(const Config& c) {
+  return 2 * c.mean_radius / 3;
+}
+
+long particle_count(const Config& c) {
+  if (c.particles > 0)
+    return c.particles;
+  const double rmin = min_radius(c);
+  const double mean_volume =
+      4.0 / 3.0 * pi<double> * 3.75 * rmin * rmin * rmin; // <r^3> = 3.75 r_min^3
+  const double area = c.angle_deg / 360 * pi<double> *
+                      (c.outer_radius * c.outer_radius - c.inner_radius * c.inner_radius);
+  return std::lround(c.solid_fraction * area * c.fill_height / mean_volume);
+}
+
+Wet make_model(const Config& c) {
+  LinearViscoelastic<>::Params n;
+  n.stiffness = c.stiffness;
+  n.damping = c.damping;
+  Cap::Params w;
+  w.surface_tension = c.surface_tension;
+  w.contact_angle = c.contact_angle_deg * pi<double> / 180;
+  w.mean_radius = c.mean_radius;
+  return Wet(LinearViscoelastic<>(n), Cap(w),
+             SlidingFriction<>(SlidingFriction<>::for_normal(c.friction, c.stiffness, c.damping)));
+}
+
+LiquidMigration<> make_liquid(const Config& c) {
+  LiquidMigration<>::Params l;
+  l.max_volume = LiquidMigration<>::max_volume_for(c.beta, c.mean_radius);
+  return LiquidMigration<>(l);
+}
+
+/// Parses the command line and an optional configuration file; throws CLI::ParseError.
+void parse(CLI::App& app, Config& c, int argc, char** argv) {
+  app.set_config("--config", "", "read options from an INI/TOML file");
+  app.add_flag("--quick", c.quick, "shallow wedge (12 mm fill), short shear (gamma_g = 0.5)");
+  auto geo = "Geometry";
+  app.add_option("--outer-radius", c.outer_radius, "R_o, rotating outer cylinder [m]")
+      ->group(geo)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--inner-radius", c.inner_radius, "R_i, fixed inner cylinder [m]")
+      ->group(geo)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--split-radius", c.split_radius, "R_s, the bottom rotates outside it [m]")
+      ->group(geo)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--rotation", c.rotation, "Omega, rotation rate [rev/s]")
+      ->group(geo)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--angle", c.angle_deg, "wedge opening angle [deg], 360 = full cell")
+      ->group(geo)
+      ->check(CLI::Range(1.0, 360.0))
+      ->capture_default_str();
+  app.add_option("--fill-height", c.fill_height, "H, filling height [m] (sets the particle count)")
+      ->group(geo)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--particles", c.particles, "particle count (0: from the filling height)")
+      ->group(geo)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--solid-fraction", c.solid_fraction, "solid fraction used to derive the count")
+      ->group(geo)
+      ->check(CLI::Range(0.05, 0.74))
+      ->capture_default_str();
+  auto mat = "Particles and contacts (Table I)";
+  app.add_option("--mean-radius", c.mean_radius,
+                 "r_p, mean radius; radii uniform in [2/3, 4/3] r_p [m]")
+      ->group(mat)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--density", c.density, "particle density [kg/m^3]")
+      ->group(mat)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--stiffness", c.stiffness, "k, normal stiffness [N/m]")
+      ->group(mat)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--damping", c.damping, "gamma_0, normal damping [kg/s]")
+      ->group(mat)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--friction", c.friction, "mu_p, sliding friction coefficient [-]")
+      ->group(mat)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--surface-tension", c.surface_tension, "sigma [N/m]")
+      ->group(mat)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--contact-angle", c.contact_angle_deg, "theta [deg]")
+      ->group(mat)
+      ->check(CLI::Range(0.0, 89.999))
+      ->capture_default_str();
+  auto liq = "Liquid";
+  app.add_option("--film-volume", c.film_volume, "V_f0, initial film per particle [m^3]")
+      ->group(liq)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--beta", c.beta, "V_max = beta r_p^3 [-]")
+      ->group(liq)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--initial", c.initial, "initial condition: A (films) or B (bridges)")
+      ->group(liq)
+      ->check(CLI::IsMember({"A", "B"}))
+      ->capture_default_str();
+  auto run = "Run control";
+  app.add_option("--steps-per-collision", c.steps_per_collision, "dt = t_c(mean pair) / this [-]")
+      ->group(run)
+      ->check(CLI::Range(5.0, 1e4))
+      ->capture_default_str();
+  app.add_option("--skin", c.skin, "neighbour-list skin [m]")
+      ->group(run)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--relax-ratio", c.relax_ratio, "pouring ends once E_kin/E_pot < this [-]")
+      ->group(run)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-pour-time", c.max_pour_time, "longest pour and relaxation [s]")
+      ->group(run)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--shear-strain", c.shear_strain, "global shear gamma_g to reach [-]")
+      ->group(run)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--snapshot-interval", c.snapshot_interval, "time between ParaView snapshots [s]")
+      ->group(run)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--series-interval", c.series_interval, "time between time-series rows [s]")
+      ->group(run)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--output", c.output, "output folder")->group(run)->capture_default_str();
+  app.add_option("--seed", c.seed, "seed of radii, placement and initial condition A")
+      ->group(run)
+      ->capture_default_str();
+  app.parse(argc, argv);
+  if (c.quick) {
+    if (app.count("--fill-height") == 0)
+      c.fill_height = 0.012;
+    if (app.count("--shear-strain") == 0)
+      c.shear_strain = 0.5;
+  }
+  if (!(c.inner_radius < c.split_radius && c.split_radius < c.outer_radius))
+    throw CLI::ValidationError(
+        "--split-radius",
+        "need inner-radius < split-radius < outer-radius, got " + std::to_string(c.inner_radius) +
+            " < " + std::to_string(c.split_radius) + " < " + std::to_string(c.outer_radius));
+}
+
+} // namespace
+
+namespace {
+
+/// The cell: wedge domain, cylinders, split bottom, particles on a loose lattice above the floor.
+struct Cell {
+  Config cfg;
+  Sim sim;
+  double omega; // angular velocity of the rotating parts [rad/s]
+  double shear_start = 0;
+
+  static Sim::Params params(const Config& c, const Wet& model) {
+    Sim::Params sp;
+    sp.dt =
+        model.get<LinearViscoelastic<>>().collision_time(mean_pair_mass(c)) / c.steps_per_collision;
+    sp.skin = c.skin;
+    return sp;
+  }
+
+  explicit Cell(const Config& c)
+      : cfg(c), sim(make_model(c), params(c, make_model(c)),
+                    Wedge<>(c.angle_deg * pi<double> / 180), make_liquid(c)),
+        omega(2 * pi<double> * c.rotation) {
+    auto& w = sim.walls();
+    w.add(CylinderWall<>(c.outer_radius, Side::inside));         // rotates once shearing starts
+    w.add(CylinderWall<>(c.inner_radius, Side::outside));        // fixed
+    w.add(AnnulusWall<>(0, 0, c.split_radius));                  // fixed inner bottom
+    w.add(AnnulusWall<>(0, c.split_radius, 2 * c.outer_radius)); // rotating outer bottom
+    place_particles();
+  }
+
+  void place_particles() {
+    const long n = particle_count(cfg);
+    const double rmin = min_radius(cfg), rmax = 2 * rmin, d = 2.1 * rmax;
+    const double angle = cfg.angle_deg * pi<double> / 180;
+    std::mt19937_64 rng(cfg.seed);
+    std::uniform_real_distribution<double> radius(rmin, rmax), jitter(-0.02 * d, 0.02 * d);
+    auto& p = sim.particles();
+    for (int layer = 0; long(p.size()) < n; ++layer) {
+      const double z = rmax + layer * d;
+      for (double x = d / 2; x < cfg.outer_radius && long(p.size()) < n; x += d)
+        for (double y = -cfg.outer_radius; y < cfg.outer_radius && long(p.size()) < n; y += d) {
+          const double rho = std::hypot(x, y), theta = Wedge<>::azimuth({x, y, 0});
+          if (rho < cfg.inner_radius + d / 2 || rho > cfg.outer_radius - d / 2)
+            continue;
+          if (angle < 2 * pi<double> - 1e-9 &&
+              (theta * rho < d / 2 || (angle - theta) * rho < d / 2 || theta > angle))
+            continue;
+          p.add({x + jitter(rng), y + jitter(rng), z}, radius(rng), cfg.density, Motion::free,
+                {jitter(rng), jitter(rng), 0});
+        }
+      if (layer > 100000)
+        break;
+    }
+  }
+
+  void set_rotation(double w) {
+    sim.walls().of_type<CylinderWall<>>()[0].set_omega(w);
+    sim.walls().of_type<AnnulusWall<>>()[1].set_omega(w);
+  }
+
+  double global_shear() const {
+    return omega * cfg.outer_radius * (sim.time() - shear_start) /
+           (cfg.outer_radius - cfg.inner_radius);
+  }
+
+  /// Potential energy of the particles above their resting height on the floor.
+  double potential_energy() const {
+    const auto& p = sim.particles();
+    double e = 0;
+    for (std::size_t k = 0; k < p.size(); ++k)
+      e += p.m[k] * 9.81 * std::max(p.x[k][2] - p.r[k], 0.0);
+    return e;
+  }
+
+  double elastic_energy() const {
+    const auto& p = sim.particles();
+    const auto& l = sim.neighbors().pairs();
+    const auto& law = sim.model().get<LinearViscoelastic<>>();
+    double e = 0;
+    for (std::size_t k = 0; k < l.size(); ++k) {
+      const Vec3<double> d = sim.domain().image_position(l.image[k], p.x[l.j[k]]) - p.x[l.i[k]];
+      e += law.elastic_energy(p.r[l.i[k]] + p.r[l.j[k]] - d.norm());
+    }
+    return e;
+  }
+};
+
+/// Contacts, wet contacts (bridges holding liquid) and wet contacts per particle.
+struct ContactCounts {
+  std::size_t contacts = 0, wet = 0;
+  std::vector<double> wet_per_particle;
+};
+
+ContactCounts count_contacts(const Sim& sim) {
+  ContactCounts c;
+  const auto& l = sim.neighbors().pairs();
+  c.wet_per_particle.assign(sim.particles().size(), 0);
+  for (std::size_t k = 0; k < l.size(); ++k) {
+    const auto& b = Wet::state_of<Cap>(l.state[k]);
+    if (!Cap::bonded(b))
+      continue;
+    ++c.contacts;
+    if (b.volume > 0) {
+      ++c.wet;
+      ++c.wet_per_particle[l.i[k]];
+      ++c.wet_per_particle[l.j[k]];
+    }
+  }
+  return c;
+}
+
+/// One line of progress on long work: phase, simulated time, speed and time left.
+class Progress {
+public:
+  void start(const char* phase, double t_end, double t_now) {
+    phase_ = phase;
+    t0_ = t_now;
+    t_end_ = t_end;
+    wall0_ = last_ = std::chrono::steady_clock::now();
+  }
+  void update(double t, std::uint64_t steps_done, std::size_t n, bool force = false) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!force && now - last_ < std::chrono::seconds(5))
+      return;
+    last_ = now;
+    const double wall = std::chrono::duration<double>(now - wall0_).count();
+    const double rate = steps_done / std::max(wall, 1e-9);
+    const double eta = (t_end_ - t) / std::max(t - t0_, 1e-12) * wall;
+    std::printf("[%s] t = %.4f s, %.0f steps/s (%.2e particle-steps/s), ETA %.0f s\n", phase_, t,
+                rate, rate * double(n), std::max(eta, 0.0));
+    std::fflush(stdout);
+  }
+
+private:
+  const char* phase_ = "";
+  double t0_ = 0, t_end_ = 0;
+  std::chrono::steady_clock::time_point wall0_, last_;
+};
+
+} // namespace
+
+namespace {
+
+/// The CSV time series of the run.
+class Series {
+public:
+  explicit Series(const std::string& path) : out_(path) {
+    if (!out_)
+      throw std::runtime_error("cannot write " + path);
+    out_ << "t,gamma_g,phase,kinetic_energy,elastic_energy,liquid_films,liquid_pair_bridges,"
+            "liquid_wall_bridges,liquid_total,contacts,wet_contacts,torque_rotating_z\n";
+    out_.precision(17);
+  }
+  void row(const Cell& cell, const char* phase) {
+    const Sim& sim = cell.sim;
+    const auto b = sim.liquid().balance<Wet>(sim.neighbors().pairs(), sim.walls());
+    const auto c = count_contacts(sim);
+    const double torque = sim.walls().loads<CylinderWall<>>()[0].torque[2] +
+                          sim.walls().loads<AnnulusWall<>>()[1].torque[2];
+    out_ << sim.time() << ',' << (std::string(phase) == "shear" ? cell.global_shear() : 0.0) << ','
+         << phase << ',' << kinetic_energy(sim.particles()) << ',' << cell.elastic_energy() << ','
+         << b.films << ',' << b.pair_bridges << ',' << b.wall_bridges << ',' << b.total() << ','
+         << c.contacts << ',' << c.wet << ',' << torque << '\n';
+    out_.flush();
+  }
+
+private:
+  std::ofstream out_;
+};
+
+/// Runs until `done()` is true, writing series rows and progress on the way.
+template <class Done>
+void run_phase(Cell& cell, Series& series, const char* phase, double t_end, Done&& done) {
+  Progress progress;
+  Sim& sim = cell.sim;
+  progress.start(phase, t_end, sim.time());
+  const std::uint64_t first = sim.steps();
+  const double every = cell.cfg.series_interval;
+  double next_row = sim.time();
+  while (!done()) {
+    sim.step();
+    if (sim.time() >= next_row) {
+      series.row(cell, phase);
+      next_row += every;
+    }
+    progress.update(sim.time(), sim.steps() - first, sim.particles().size());
+  }
+  progress.update(sim.time(), sim.steps() - first, sim.particles().size(), true);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"wetdem split-bottom ring shear cell: pour, relax, wet (A or B), shear"};
+  Config cfg;
+  try {
+    parse(app, cfg, argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    namespace fs = std::filesystem;
+    fs::create_directories(cfg.output);
+    std::ofstream(fs::path(cfg.output) / "config.ini") << app.config_to_str(true, true);
+
+    Cell cell(cfg);
+    Sim& sim = cell.sim;
+    const auto& law = sim.model().get<LinearViscoelastic<>>();
+    const double vmax = sim.liquid().params().max_volume;
+    std::printf("split-bottom cell: %.0f deg wedge, %zu particles, dt = %.3g s (t_c = %.3g s, e = "
+                "%.3f), V_max = %.1f nl, S_c(V_max) = %.3f mm\n",
+                cfg.angle_deg, sim.particles().size(), sim.params().dt,
+                law.collision_time(mean_pair_mass(cfg)), law.restitution(mean_pair_mass(cfg)),
+                vmax * 1e12, sim.model().get<Cap>().rupture_distance(vmax) * 1e3);
+    Series series((fs::path(cfg.output) / "series.csv").string());
+
+    // Pour and relax: at least the time to fall from the top of the lattice.
+    double top = 0;
+    for (const auto& x : sim.particles().x)
+      top = std::max(top, x[2]);
+    const double fall = std::sqrt(2 * top / 9.81) + 0.05;
+    run_phase(cell, series, "pour", cfg.max_pour_time, [&] {
+      if (sim.time() >= cfg.max_pour_time)
+        return true;
+      if (sim.time() < fall || sim.steps() % 200 != 0)
+        return false;
+      return kinetic_energy(sim.particles()) < cfg.relax_ratio * cell.potential_energy();
+    });
+    std::printf("relaxed at t = %.3f s: E_kin/E_pot = %.2e\n", sim.time(),
+                kinetic_energy(sim.particles()) / cell.potential_energy());
+
+    // Wet.
+    sim.detect();
+    const double total = cfg.film_volume * double(sim.particles().size());
+    if (cfg.initial == "A") {
+      const auto n = wet_films_then_bridges(sim.model(), sim.particles(), sim.neighbors().pairs(),
+                                            sim.domain(), sim.liquid(), cfg.film_volume, cfg.seed);
+      std::printf("initial condition A: films of %.1f nl, %zu bridges formed at contacts\n",
+                  cfg.film_volume * 1e12, n);
+    } else {
+      const auto b = spread_over_pairs(sim.model(), sim.particles(), sim.neighbors(), sim.domain(),
+                                       sim.liquid(), total);
+      std::printf("initial condition B: V_b0 = %.2f nl on %zu pairs (widest gap %.3f mm <= S_c "
+                  "%.3f mm)\n",
+                  b.volume * 1e12, b.pairs, b.widest_gap * 1e3, b.rupture * 1e3);
+    }
+    sim.invalidate();
+    series.row(cell, "wet");
+
+    // Shear.
+    cell.set_rotation(cell.omega);
+    cell.shear_start = sim.time();
+    const double t_end = cell.shear_start + cfg.shear_strain *
+                                                (cfg.outer_radius - cfg.inner_radius) /
+                                                (cell.omega * cfg.outer_radius);
+    run_phase(cell, series, "shear", t_end, [&] { return sim.time() >= t_end; });
+    series.row(cell, "shear");
+    const auto b = sim.liquid().balance<Wet>(sim.neighbors().pairs(), sim.walls());
+    std::printf("sheared to gamma_g = %.2f at t = %.3f s; liquid: %.4f ul (relative change "
+                "%.1e)\n",
+                cell.global_shear(), sim.time(), b.total() * 1e9,
+                std::abs(b.total() - total) / total);
+    std::printf("outputs in %s/: series.csv, config.ini\n", cfg.output.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "wetdem_split_bottom: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
