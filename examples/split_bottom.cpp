@@ -392,20 +392,60 @@ private:
   std::ofstream out_;
 };
 
-/// Runs until `done()` is true, writing series rows and progress on the way.
+/// ParaView snapshots of the particles, indexed by particles.pvd.
+class Snapshots {
+public:
+  explicit Snapshots(const std::filesystem::path& folder)
+      : folder_(folder), index_(folder / "particles.pvd") {}
+  void write(const Sim& sim) {
+    const auto share = sim.liquid().bridge_share<Wet>(sim.particles().size(),
+                                                       sim.neighbors().pairs(), sim.walls());
+    const auto counts = count_contacts(sim);
+    char name[64];
+    std::snprintf(name, sizeof name, "particles_%05d.vtp", count_++);
+    write_particles_vtp(folder_ / name, sim.particles(),
+                        {{"film_volume", sim.liquid().film},
+                         {"bridge_liquid", share},
+                         {"wet_contacts", counts.wet_per_particle}});
+    index_.add(sim.time(), name);
+  }
+
+private:
+  std::filesystem::path folder_;
+  PvdIndex index_;
+  int count_ = 0;
+};
+
+/// The walls of the cell for ParaView (the wedge's sector of each).
+void write_walls(const Config& c, const std::filesystem::path& folder, double height) {
+  const double a = c.angle_deg * pi<double> / 180;
+  const int seg = std::max(8, int(c.angle_deg / 2));
+  write_cylinder_vtp(folder / "wall_outer_cylinder.vtp", c.outer_radius, 0, height, 0, a, seg);
+  write_cylinder_vtp(folder / "wall_inner_cylinder.vtp", c.inner_radius, 0, height, 0, a, seg);
+  write_annulus_vtp(folder / "wall_bottom_fixed.vtp", 0, c.inner_radius, c.split_radius, 0, a, seg);
+  write_annulus_vtp(folder / "wall_bottom_rotating.vtp", 0, c.split_radius, c.outer_radius, 0, a,
+                    seg);
+}
+
+/// Runs until `done()` is true, writing series rows, snapshots and progress on the way.
 template <class Done>
-void run_phase(Cell& cell, Series& series, const char* phase, double t_end, Done&& done) {
+void run_phase(Cell& cell, Series& series, Snapshots& shots, const char* phase, double t_end,
+               Done&& done) {
   Progress progress;
   Sim& sim = cell.sim;
   progress.start(phase, t_end, sim.time());
   const std::uint64_t first = sim.steps();
-  const double every = cell.cfg.series_interval;
-  double next_row = sim.time();
+  const double every = cell.cfg.series_interval, shot_every = cell.cfg.snapshot_interval;
+  double next_row = sim.time(), next_shot = sim.time();
   while (!done()) {
     sim.step();
     if (sim.time() >= next_row) {
       series.row(cell, phase);
       next_row += every;
+    }
+    if (sim.time() >= next_shot) {
+      shots.write(sim);
+      next_shot += shot_every;
     }
     progress.update(sim.time(), sim.steps() - first, sim.particles().size());
   }
@@ -437,13 +477,15 @@ int main(int argc, char** argv) {
                 law.collision_time(mean_pair_mass(cfg)), law.restitution(mean_pair_mass(cfg)),
                 vmax * 1e12, sim.model().get<Cap>().rupture_distance(vmax) * 1e3);
     Series series((fs::path(cfg.output) / "series.csv").string());
+    Snapshots shots(cfg.output);
+    write_walls(cfg, cfg.output, 1.5 * cfg.fill_height);
 
     // Pour and relax: at least the time to fall from the top of the lattice.
     double top = 0;
     for (const auto& x : sim.particles().x)
       top = std::max(top, x[2]);
     const double fall = std::sqrt(2 * top / 9.81) + 0.05;
-    run_phase(cell, series, "pour", cfg.max_pour_time, [&] {
+    run_phase(cell, series, shots, "pour", cfg.max_pour_time, [&] {
       if (sim.time() >= cfg.max_pour_time)
         return true;
       if (sim.time() < fall || sim.steps() % 200 != 0)
@@ -477,14 +519,17 @@ int main(int argc, char** argv) {
     const double t_end = cell.shear_start + cfg.shear_strain *
                                                 (cfg.outer_radius - cfg.inner_radius) /
                                                 (cell.omega * cfg.outer_radius);
-    run_phase(cell, series, "shear", t_end, [&] { return sim.time() >= t_end; });
+    run_phase(cell, series, shots, "shear", t_end, [&] { return sim.time() >= t_end; });
     series.row(cell, "shear");
+    shots.write(sim);
     const auto b = sim.liquid().balance<Wet>(sim.neighbors().pairs(), sim.walls());
     std::printf("sheared to gamma_g = %.2f at t = %.3f s; liquid: %.4f ul (relative change "
                 "%.1e)\n",
                 cell.global_shear(), sim.time(), b.total() * 1e9,
                 std::abs(b.total() - total) / total);
-    std::printf("outputs in %s/: series.csv, config.ini\n", cfg.output.c_str());
+    std::printf("outputs in %s/: particles.pvd (open it in ParaView, with the wall_*.vtp files), "
+                "series.csv (time series), config.ini (every setting used)\n",
+                cfg.output.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wetdem_split_bottom: %s\n", e.what());
     return 1;
