@@ -10,3 +10,10 @@ target_link_libraries(wetdem_bench_contact PRIVATE benchmark::benchmark wetdem::
 # type) still compile the benchmarks with -O2.
 target_compile_options(wetdem_bench_contact PRIVATE
   $<$<AND:$<CXX_COMPILER_ID:GNU,Clang,AppleClang>,$<NOT:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>>>:-O2>)
+
+# Liquid conservation over many bridge events in the shaken box (a plain program, not a
+# Google Benchmark): prints `events=<n> relative_error=<x>` as its last line.
+add_executable(wetdem_liquid_balance liquid_balance.cpp)
+target_link_libraries(wetdem_liquid_balance PRIVATE wetdem::wetdem wetdem_warnings)
+target_compile_options(wetdem_liquid_balance PRIVATE
+  $<$<AND:$<CXX_COMPILER_ID:GNU,Clang,AppleClang>,$<NOT:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>>>:-O2>)

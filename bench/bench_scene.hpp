@@ -32,6 +32,8 @@ inline constexpr T friction = 0.01;        // mu_p
 inline constexpr T surface_tension = 0.01; // sigma [N/m]
 inline constexpr T contact_angle_deg = 20; // theta
 inline constexpr T bridge_volume = 20e-12; // V_b of the bridges on the contacts: 20 nl [m^3]
+inline constexpr T film_volume = 50e-12;   // V_f0 of initial condition A with migration: 50 nl
+inline constexpr T max_bridge = 40e-12;    // V_max of liquid migration: 40 nl (beta r_p^3)
 inline constexpr T skin = 2e-4;            // neighbour-list skin [m] (Simulation default)
 inline const Vec3<T> gravity(0, 0, -9.81);
 
@@ -63,12 +65,13 @@ inline Normal table_normal() {
 inline Friction table_friction() {
   return Friction(Friction::for_normal(friction, stiffness, damping));
 }
-/// Capillary law whose bridges form with 20 nl on first touch.
-inline Capillary table_capillary() {
+/// Capillary law whose bridges form with `formation` [m^3] on first touch (20 nl by default; 0
+/// when a liquid-migration policy fills the bridges from the films).
+inline Capillary table_capillary(T formation = bridge_volume) {
   Capillary::Params p;
   p.surface_tension = surface_tension;
   p.contact_angle = contact_angle_deg * wetdem::pi<T> / T(180);
-  p.formation_volume = bridge_volume;
+  p.formation_volume = formation;
   return Capillary(p);
 }
 
@@ -81,6 +84,17 @@ template <> inline DryFriction make_model<DryFriction>() {
 }
 template <> inline WetFriction make_model<WetFriction>() {
   return WetFriction(table_normal(), table_capillary(), table_friction());
+}
+/// The wet composition for scenes with liquid migration: bridges form empty and are filled from
+/// the films (formation_volume = 0, as Simulation requires with a migration policy).
+inline WetFriction migrating_wet_model() {
+  return WetFriction(table_normal(), table_capillary(T(0)), table_friction());
+}
+/// The migration policy of the wet step benchmarks: V_max = 40 nl, the other rules default.
+inline wetdem::LiquidMigration<T> table_migration() {
+  wetdem::LiquidMigration<T>::Params p;
+  p.max_volume = max_bridge;
+  return wetdem::LiquidMigration<T>(p);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -2,19 +2,35 @@
 //
 //   BM_ContactKernel/<composition>  one evaluate_pairs over the whole pair list (forces reset
 //                                   first, list not rebuilt); items = touching contacts
+//   BM_ContactKernel/dry_friction_handwritten
+//                                   the same with a hand-written pair loop
 //   BM_Step/<composition>           one Simulation::step of the bed with its floor (detection
-//                                   when needed, forces, integration); items = particles
+//                                   when needed, forces, liquid migration, integration);
+//                                   items = particles; a fixed number of steps per repetition
+//   BM_Step/dry_friction_handwritten
+//                                   the dry frictional step written out by hand (plain arrays,
+//                                   own contact law, floor and integrator; the library's
+//                                   NeighborList only finds candidate pairs); its physics is
+//                                   checked against the library's once (positions and velocities
+//                                   after 200 steps must agree to 1e-9 relative)
+//   BM_Migration/wet_friction       the steps of BM_Step/wet_friction; the time reported is only
+//                                   that of LiquidMigration::migrate, with its share of the step
 //   BM_StateBytes                   no timing: bytes of per-contact history of each composition
 //
-// Compositions: dry = LinearViscoelastic; dry_friction = + SlidingFriction; wet_friction =
-// LinearViscoelastic + WillettCapillary + SlidingFriction with a 20 nl bridge on every contact.
+// Compositions: dry = LinearViscoelastic; dry_friction = + SlidingFriction (no liquid);
+// wet_friction = LinearViscoelastic + WillettCapillary + SlidingFriction. The wet kernel has a
+// 20 nl bridge on every contact; the wet step runs with LiquidMigration<> (V_max = 40 nl), its
+// bridges formed empty and filled from 50 nl films (initial condition A).
 // Run with --benchmark_repetitions=5 --benchmark_report_aggregates_only=true for medians.
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <ctime>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -111,15 +127,83 @@ template <class Model> void BM_ContactKernel(benchmark::State& state) {
   per_item_ns(state, "ns_per_contact", cpu, double(touching));
 }
 
-template <class Model> void BM_Step(benchmark::State& state) {
-  const Bed& bed = settled_bed();
-  using Sim = Simulation<Model, Box<T>, wetdem::WallTypes<PlaneWall<T>>>;
-  Sim sim(make_model<Model>(), {time_step(), skin, gravity}, bed.box());
+// ---------------------------------------------------------------------------------------------
+// Step benchmarks
+// ---------------------------------------------------------------------------------------------
+
+/// Steps per repetition of every BM_Step / BM_Migration run. Fixed (not chosen by the framework)
+/// so that every repetition, and the library and hand-written runs of the same scene, do exactly
+/// the same physics, list rebuilds included.
+constexpr benchmark::IterationCount step_iterations = 400;
+/// Steps between loading the bed and the timing (lists built, bridges formed).
+constexpr int warmup_steps = 5;
+
+/// Library drivers of the step benchmarks: the bed, its floor, periodic in x and y.
+template <class Model, class Liquid = wetdem::NoLiquid>
+using BedSim = Simulation<Model, Box<T>, wetdem::WallTypes<PlaneWall<T>>, Liquid>;
+
+/// Counters common to the step benchmarks. `start`/`end`: positions at the start and end of the
+/// timing; `contacts`: touching particle and floor contacts at the start of the timing.
+void step_counters(benchmark::State& state, double cpu, const std::vector<Vec3<T>>& start,
+                   const std::vector<Vec3<T>>& end, const Box<T>& box, std::size_t pairs,
+                   std::size_t pair_contacts, std::size_t floor_contacts, std::size_t rebuilds) {
+  // How far particles moved during the timing (nearest periodic image in x and y): the bulk of
+  // the bed stays put; a few surface particles roll.
+  std::vector<T> moved(end.size());
+  for (std::size_t k = 0; k < end.size(); ++k) {
+    Vec3<T> d = end[k] - start[k];
+    for (int a = 0; a < 2; ++a)
+      d[a] -= box.length(a) * std::round(d[a] / box.length(a));
+    moved[k] = d.norm();
+  }
+  std::sort(moved.begin(), moved.end());
+  const double n = double(end.size());
+  state.SetItemsProcessed(state.iterations() * std::int64_t(end.size()));
+  state.counters["pairs"] = double(pairs);
+  state.counters["contacts_per_particle"] = 2.0 * double(pair_contacts) / n;
+  state.counters["rebuilds"] = double(rebuilds);
+  state.counters["move_median_um"] = moved[moved.size() / 2] * 1e6;
+  state.counters["move_max_um"] = moved.back() * 1e6;
+  per_item_ns(state, "ns_per_particle", cpu, n);
+  // Per touching contact (particle pairs and floor), the whole step's cost included.
+  per_item_ns(state, "ns_per_contact", cpu, double(pair_contacts + floor_contacts));
+}
+
+/// Loads the bed into `sim`; with a migration policy, puts the films of initial condition A on
+/// it (every particle V_f0 = 50 nl, bridges formed on the touching pairs in a seeded random order
+/// from the films, eq. 4); floor bridges then form from the films on the first step.
+template <class Sim> void load_scene(Sim& sim, const Bed& bed) {
   load_bed(sim, bed);
-  // Warm-up: lists are built and, for the wet bed, bridges form on the first step.
-  sim.run(5);
+  if constexpr (!std::is_same_v<typename std::decay_t<decltype(sim.liquid())>, wetdem::NoLiquid>) {
+    sim.detect();
+    wetdem::wet_films_then_bridges(sim.model(), sim.particles(), sim.neighbors().pairs(),
+                                   sim.domain(), sim.liquid(), film_volume, 7u);
+    sim.invalidate();
+  }
+}
+
+template <class Sim> Sim make_bed_sim(const Bed& bed);
+template <> BedSim<Dry> make_bed_sim(const Bed& bed) {
+  return BedSim<Dry>(make_model<Dry>(), {time_step(), skin, gravity}, bed.box());
+}
+template <> BedSim<DryFriction> make_bed_sim(const Bed& bed) {
+  return BedSim<DryFriction>(make_model<DryFriction>(), {time_step(), skin, gravity}, bed.box());
+}
+template <> BedSim<WetFriction, wetdem::LiquidMigration<T>> make_bed_sim(const Bed& bed) {
+  return BedSim<WetFriction, wetdem::LiquidMigration<T>>(
+      migrating_wet_model(), {time_step(), skin, gravity}, bed.box(), table_migration());
+}
+
+template <class Sim> void BM_Step(benchmark::State& state) {
+  const Bed& bed = settled_bed();
+  Sim sim = make_bed_sim<Sim>(bed);
+  load_scene(sim, bed);
+  sim.run(warmup_steps);
   const std::vector<Vec3<T>> start = sim.particles().x;
   const std::size_t rebuilds = sim.neighbors().rebuilds();
+  const std::size_t pair_contacts =
+      touching_pairs(sim.particles(), sim.neighbors().pairs(), sim.domain());
+  const std::size_t floor_contacts = touching_floor(sim.particles());
 
   const double t0 = thread_cpu_seconds();
   for (auto _ : state) {
@@ -127,26 +211,449 @@ template <class Model> void BM_Step(benchmark::State& state) {
   }
   const double cpu = thread_cpu_seconds() - t0;
 
-  const auto& p = sim.particles();
-  const Box<T> box = bed.box();
-  // How far particles moved during the timing (nearest periodic image in x and y): the bulk of
-  // the bed stays put; a few surface particles roll.
-  std::vector<T> moved(p.size());
-  for (std::size_t k = 0; k < p.size(); ++k) {
-    Vec3<T> d = p.x[k] - start[k];
-    for (int a = 0; a < 2; ++a)
-      d[a] -= box.length(a) * std::round(d[a] / box.length(a));
-    moved[k] = d.norm();
+  step_counters(state, cpu, start, sim.particles().x, sim.domain(), sim.neighbors().pairs().size(),
+                pair_contacts, floor_contacts, sim.neighbors().rebuilds() - rebuilds);
+  using Model = typename Sim::model_type;
+  if constexpr (Model::can_bond)
+    state.counters["bridges"] = double(bonded_pairs<Model>(sim.neighbors().pairs()));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Liquid migration, timed inside the step
+// ---------------------------------------------------------------------------------------------
+
+/// LiquidMigration<> that also measures how long its migrate() calls take (steady clock, under
+/// 0.1 us per reading; migrate() runs only in steps with bridge events).
+class TimedMigration : public wetdem::LiquidMigration<T> {
+public:
+  using Base = wetdem::LiquidMigration<T>;
+  explicit TimedMigration(const Base& base) : Base(base) {}
+
+  template <class... A> void migrate(A&&... a) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Base::migrate(std::forward<A>(a)...);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++calls;
   }
-  std::sort(moved.begin(), moved.end());
-  state.SetItemsProcessed(state.iterations() * std::int64_t(p.size()));
-  state.counters["pairs"] = double(sim.neighbors().pairs().size());
-  state.counters["contacts_per_particle"] =
-      2.0 * double(touching_pairs(p, sim.neighbors().pairs(), box)) / double(p.size());
-  state.counters["rebuilds"] = double(sim.neighbors().rebuilds() - rebuilds);
-  state.counters["move_median_um"] = moved[moved.size() / 2] * 1e6;
-  state.counters["move_max_um"] = moved.back() * 1e6;
-  per_item_ns(state, "ns_per_particle", cpu, double(p.size()));
+
+  double seconds = 0;
+  std::size_t calls = 0;
+};
+
+/// Same scene and steps as BM_Step/wet_friction; the time reported (manual time) is only the time
+/// spent in LiquidMigration::migrate; counters give its share of the whole step.
+void BM_Migration(benchmark::State& state) {
+  const Bed& bed = settled_bed();
+  using Sim = BedSim<WetFriction, TimedMigration>;
+  Sim sim(migrating_wet_model(), {time_step(), skin, gravity}, bed.box(),
+          TimedMigration(table_migration()));
+  load_scene(sim, bed);
+  sim.run(warmup_steps);
+  sim.liquid().seconds = 0;
+  sim.liquid().calls = 0;
+
+  std::size_t events = 0;
+  const double t0 = thread_cpu_seconds();
+  for (auto _ : state) {
+    const double before = sim.liquid().seconds;
+    sim.step();
+    state.SetIterationTime(sim.liquid().seconds - before);
+    events += sim.pair_events().size() + sim.wall_events().size();
+  }
+  const double cpu = thread_cpu_seconds() - t0; // whole steps (the thread clock is slow to read)
+
+  const double steps = double(state.iterations());
+  state.counters["migrate_calls_per_step"] = double(sim.liquid().calls) / steps;
+  state.counters["events_per_step"] = double(events) / steps;
+  state.counters["step_us"] = 1e6 * cpu / steps;
+  state.counters["migrate_us_per_step"] = 1e6 * sim.liquid().seconds / steps;
+  state.counters["migration_share_pct"] = 100.0 * sim.liquid().seconds / cpu;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The dry frictional step written by hand
+// ---------------------------------------------------------------------------------------------
+
+/// The dry frictional bed of BM_Step/dry_friction stepped by a plain loop: own particle arrays,
+/// own contact history, the contact law, the floor and velocity Verlet written out; only the
+/// candidate search reuses the library's (stateless) NeighborList. Same physics and the same
+/// floating-point operations as the library's composition, so the comparison measures what the
+/// composition (laws as separate classes, Contact/ContactForce structs, separate integrator
+/// loops, wall lists of any wall type) costs per step.
+namespace hand {
+
+struct V {
+  double x, y, z;
+};
+inline V operator+(const V& a, const V& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline V operator-(const V& a, const V& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline V operator*(double s, const V& a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline double dot(const V& a, const V& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline V cross(const V& a, const V& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+class DryFrictionBed {
+public:
+  explicit DryFrictionBed(const Bed& bed)
+      : dt_(time_step()), box_(bed.box()),
+        detect_list_(skin), floor_point_{0, 0, 0}, floor_normal_{0, 0, 1}, floor_velocity_{0, 0,
+                                                                                           0} {
+    kn_ = stiffness;
+    gn_ = damping;
+    kt_ = T(2) / T(7) * stiffness;
+    gt_ = T(2) / T(7) * damping;
+    inv_kt_ = T(1) / kt_;
+    mu_ = friction;
+    g_ = {gravity[0], gravity[1], gravity[2]};
+    const std::size_t n = bed.size();
+    x_.resize(n);
+    v_.resize(n);
+    w_.resize(n);
+    f_.resize(n);
+    t_.resize(n);
+    r_ = bed.r;
+    m_.resize(n);
+    inv_m_.resize(n);
+    inv_I_.resize(n);
+    floor_spring_.assign(n, V{0, 0, 0});
+    for (std::size_t k = 0; k < n; ++k) {
+      x_[k] = {bed.x[k][0], bed.x[k][1], bed.x[k][2]};
+      v_[k] = {bed.v[k][0], bed.v[k][1], bed.v[k][2]};
+      w_[k] = {bed.w[k][0], bed.w[k][1], bed.w[k][2]};
+      const T r = r_[k];
+      m_[k] = density * T(4) / T(3) * wetdem::pi<T> * r * r * r;
+      inv_m_[k] = T(1) / m_[k];
+      inv_I_[k] = T(1) / (T(2) / T(5) * m_[k] * r * r);
+      // The detection store: only positions and radii are used, for the cell search.
+      detect_.add(bed.x[k], r, density);
+    }
+    for (int sy = -1; sy <= 1; ++sy)
+      for (int sx = -1; sx <= 1; ++sx)
+        shift_[(sx + 1) + 3 * (sy + 1)] = {T(sx) * box_.length(0), T(sy) * box_.length(1), T(0)};
+    // Forces at the start positions (dt = 0 for the springs), as velocity Verlet needs them.
+    detect();
+    reset_forces();
+    pair_forces(T(0));
+    floor_forces(T(0));
+  }
+
+  /// One velocity Verlet step: kick, drift, displacement check and force reset in one pass;
+  /// detection when some particle moved more than skin/2; forces; the second kick.
+  void step() {
+    const T h = T(0.5) * dt_, dt = dt_;
+    const T limit = T(0.5) * skin, limit2 = limit * limit;
+    bool rebuild = false;
+    const std::size_t n = x_.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      const T hm = h * inv_m_[k], hi = h * inv_I_[k];
+      v_[k] = v_[k] + hm * f_[k];
+      w_[k] = w_[k] + hi * t_[k];
+      x_[k] = x_[k] + dt * v_[k];
+      const V d = x_[k] - xref_[k];
+      rebuild |= dot(d, d) > limit2;
+      f_[k] = m_[k] * g_;
+      t_[k] = {0, 0, 0};
+    }
+    if (rebuild)
+      detect();
+    pair_forces(dt);
+    floor_forces(dt);
+    for (std::size_t k = 0; k < n; ++k) {
+      const T hm = h * inv_m_[k], hi = h * inv_I_[k];
+      v_[k] = v_[k] + hm * f_[k];
+      w_[k] = w_[k] + hi * t_[k];
+    }
+  }
+
+  /// Forces and torques back to gravity alone.
+  void reset_forces() {
+    for (std::size_t k = 0; k < x_.size(); ++k) {
+      f_[k] = m_[k] * g_;
+      t_[k] = {0, 0, 0};
+    }
+  }
+
+  /// Forces and torques of the listed particle pairs.
+  void pair_forces(T dt) {
+    for (Pair& q : pairs_) {
+      const std::uint32_t i = q.i, j = q.j;
+      const V d = (x_[j] + shift_[q.image]) - x_[i];
+      const T dist2 = dot(d, d);
+      const T ri = r_[i], rj = r_[j], rs = ri + rj;
+      if (dist2 >= rs * rs) {
+        q.spring = {0, 0, 0};
+        continue;
+      }
+      const T dist = std::sqrt(dist2);
+      const V n = dist > T(0) ? (T(1) / dist) * d : V{0, 0, 1};
+      const T overlap = rs - dist;
+      if (!(overlap > T(0))) { // rounding at exact touch
+        q.spring = {0, 0, 0};
+        continue;
+      }
+      const T ai = ri - T(0.5) * overlap, aj = rj - T(0.5) * overlap;
+      const V vrel = (v_[i] - v_[j]) + cross(ai * w_[i] + aj * w_[j], n);
+      V F, ft;
+      contact_law(n, overlap, vrel, dt, q.spring, F, ft);
+      f_[i] = f_[i] + F;
+      f_[j] = f_[j] - F;
+      const V nt = cross(n, ft);
+      t_[i] = t_[i] + ai * nt;
+      t_[j] = t_[j] + aj * nt;
+    }
+  }
+
+  /// Forces and torques of the floor candidates (lever arm: the centre's height).
+  void floor_forces(T dt) {
+    const V n = V{0, 0, 0} - floor_normal_; // from the centre towards the floor
+    for (const std::uint32_t a : floor_) {
+      const T h = dot(x_[a] - floor_point_, floor_normal_);
+      const T overlap = r_[a] - h;
+      if (h < -r_[a] || !(overlap > T(0))) {
+        floor_spring_[a] = {0, 0, 0};
+        continue;
+      }
+      const V vrel = (v_[a] + h * cross(w_[a], n)) - floor_velocity_;
+      V F, ft;
+      contact_law(n, overlap, vrel, dt, floor_spring_[a], F, ft);
+      f_[a] = f_[a] + F;
+      t_[a] = t_[a] + h * cross(n, ft);
+    }
+  }
+
+  std::size_t size() const { return x_.size(); }
+  std::size_t pairs() const { return pairs_.size(); }
+  std::size_t rebuilds() const { return rebuilds_; }
+  const V* force_data() const { return f_.data(); }
+  std::vector<Vec3<T>> positions() const { return to_vec3(x_); }
+  std::vector<Vec3<T>> velocities() const { return to_vec3(v_); }
+  std::size_t touching_pairs() const {
+    std::size_t c = 0;
+    for (const Pair& q : pairs_) {
+      const V d = (x_[q.j] + shift_[q.image]) - x_[q.i];
+      const T rs = r_[q.i] + r_[q.j];
+      c += dot(d, d) < rs * rs;
+    }
+    return c;
+  }
+
+private:
+  struct Pair {
+    std::uint32_t i, j, image; ///< storage indices; which periodic image of j
+    V spring;                  ///< tangential elongation xi
+  };
+
+  static std::vector<Vec3<T>> to_vec3(const std::vector<V>& a) {
+    std::vector<Vec3<T>> out(a.size());
+    for (std::size_t k = 0; k < a.size(); ++k)
+      out[k] = Vec3<T>(a[k].x, a[k].y, a[k].z);
+    return out;
+  }
+
+  /// Candidate pairs (cell search), the springs of pairs that stay, the floor candidates.
+  void detect() {
+    const std::size_t n = x_.size();
+    for (std::size_t k = 0; k < n; ++k)
+      detect_.x[k] = Vec3<T>(x_[k].x, x_[k].y, x_[k].z);
+    detect_list_.rebuild(detect_, box_); // wraps periodic positions
+    for (std::size_t k = 0; k < n; ++k)
+      x_[k] = {detect_.x[k][0], detect_.x[k][1], detect_.x[k][2]};
+    xref_ = x_;
+
+    // Old pairs grouped by their first particle, to carry the springs over.
+    old_.swap(pairs_);
+    head_.assign(n + 1, 0);
+    for (const Pair& q : old_)
+      ++head_[q.i + 1];
+    for (std::size_t k = 0; k < n; ++k)
+      head_[k + 1] += head_[k];
+    by_i_.resize(old_.size());
+    fill_.assign(head_.begin(), head_.end() - 1);
+    for (std::size_t q = 0; q < old_.size(); ++q)
+      by_i_[fill_[old_[q].i]++] = std::uint32_t(q);
+
+    const auto& list = detect_list_.pairs();
+    pairs_.resize(list.size());
+    for (std::size_t q = 0; q < list.size(); ++q) {
+      Pair& p = pairs_[q];
+      p.i = list.i[q];
+      p.j = list.j[q];
+      p.image = list.image[q];
+      p.spring = {0, 0, 0};
+      for (std::size_t u = head_[p.i]; u < head_[p.i + 1]; ++u)
+        if (old_[by_i_[u]].j == p.j) {
+          p.spring = old_[by_i_[u]].spring;
+          break;
+        }
+    }
+
+    // Floor candidates: centre within r + skin above the plane (and not past it by more than r);
+    // a particle that leaves the candidates loses its spring.
+    floor_.clear();
+    listed_.assign(n, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const T h = dot(x_[k] - floor_point_, floor_normal_);
+      if (!(h > r_[k] + skin || h < -r_[k])) {
+        floor_.push_back(std::uint32_t(k));
+        listed_[k] = 1;
+      }
+    }
+    for (std::size_t k = 0; k < n; ++k)
+      if (!listed_[k])
+        floor_spring_[k] = {0, 0, 0};
+    ++rebuilds_;
+  }
+
+  /// Normal spring-dashpot, tangential spring with history and a Coulomb cap on the repulsive
+  /// force: the force on i (F) and its tangential part (for the torques) of a touching contact.
+  void contact_law(const V& n, T overlap, const V& vrel, T dt, V& spring, V& F, V& ft) const {
+    const T vn = dot(vrel, n);
+    const T fn = kn_ * overlap + gn_ * vn;
+    const V vt = vrel - vn * n;
+    spring = spring - dot(spring, n) * n;
+    spring = spring + dt * vt;
+    ft = (-kt_) * spring - gt_ * vt;
+    const T cap = mu_ * std::max(fn, T(0));
+    const T ft2 = dot(ft, ft);
+    if (ft2 > cap * cap) { // sliding: force onto the cap, spring reset to match it
+      ft = (cap / std::sqrt(ft2)) * ft;
+      spring = inv_kt_ * (V{0, 0, 0} - (ft + gt_ * vt));
+    }
+    F = ft - fn * n;
+  }
+
+  T dt_, kn_, gn_, kt_, gt_, inv_kt_, mu_;
+  V g_;
+  Box<T> box_;
+  std::vector<V> x_, v_, w_, f_, t_, xref_;
+  std::vector<T> r_, m_, inv_m_, inv_I_;
+  V shift_[9];
+  std::vector<Pair> pairs_, old_;
+  std::vector<std::size_t> head_, fill_;
+  std::vector<std::uint32_t> by_i_;
+  Particles<T> detect_;
+  NeighborList<Dry, Box<T>> detect_list_;
+  V floor_point_, floor_normal_, floor_velocity_;
+  std::vector<std::uint32_t> floor_;
+  std::vector<char> listed_;
+  std::vector<V> floor_spring_;
+  std::size_t rebuilds_ = 0;
+};
+
+} // namespace hand
+
+/// Library and hand-written runs of the dry frictional bed compared after `steps` steps from
+/// the same start (done once per process).
+struct HandCheck {
+  int steps = 0;
+  double max_dx = 0;   ///< largest position difference [m]
+  double max_dv = 0;   ///< largest velocity difference [m/s]
+  double max_move = 0; ///< largest displacement over the run (library) [m]
+  double max_v = 0;    ///< largest speed at the end (library) [m/s]
+  std::size_t identical = 0;
+  bool ok() const { return max_dx <= 1e-9 * max_move && max_dv <= 1e-9 * max_v; }
+};
+
+const HandCheck& hand_check() {
+  static const HandCheck check = [] {
+    HandCheck c;
+    c.steps = 200;
+    const Bed& bed = settled_bed();
+    auto sim = make_bed_sim<BedSim<DryFriction>>(bed);
+    load_bed(sim, bed);
+    hand::DryFrictionBed hw(bed);
+    sim.run(std::uint64_t(c.steps));
+    for (int s = 0; s < c.steps; ++s)
+      hw.step();
+    const auto& p = sim.particles();
+    const std::vector<Vec3<T>> hx = hw.positions(), hv = hw.velocities();
+    const Box<T> box = bed.box();
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      Vec3<T> d = hx[k] - p.x[k], m = p.x[k] - bed.x[k];
+      for (int a = 0; a < 2; ++a) {
+        d[a] -= box.length(a) * std::round(d[a] / box.length(a));
+        m[a] -= box.length(a) * std::round(m[a] / box.length(a));
+      }
+      c.max_dx = std::max(c.max_dx, d.norm());
+      c.max_dv = std::max(c.max_dv, (hv[k] - p.v[k]).norm());
+      c.max_move = std::max(c.max_move, m.norm());
+      c.max_v = std::max(c.max_v, p.v[k].norm());
+      c.identical += hx[k] == p.x[k] && hv[k] == p.v[k];
+    }
+    std::printf("hand-written check after %d steps: max |dx| %.3g m (%.3g of the largest "
+                "displacement %.3g m), max |dv| %.3g m/s (%.3g of the largest speed), %zu of %zu "
+                "particles bit-identical: %s\n",
+                c.steps, c.max_dx, c.max_dx / c.max_move, c.max_move, c.max_dv, c.max_dv / c.max_v,
+                c.identical, p.size(), c.ok() ? "agree" : "DISAGREE");
+    std::fflush(stdout);
+    return c;
+  }();
+  return check;
+}
+
+void BM_StepHandwritten(benchmark::State& state) {
+  if (!hand_check().ok()) {
+    state.SkipWithError("hand-written loop disagrees with the library");
+    return;
+  }
+  const Bed& bed = settled_bed();
+  hand::DryFrictionBed hw(bed);
+  for (int s = 0; s < warmup_steps; ++s)
+    hw.step();
+  const std::vector<Vec3<T>> start = hw.positions();
+  const std::size_t rebuilds = hw.rebuilds();
+  const std::size_t pair_contacts = hw.touching_pairs();
+  std::size_t floor_contacts = 0;
+  for (std::size_t k = 0; k < start.size(); ++k)
+    floor_contacts += start[k][2] < bed.r[k];
+
+  const double t0 = thread_cpu_seconds();
+  for (auto _ : state) {
+    hw.step();
+  }
+  const double cpu = thread_cpu_seconds() - t0;
+
+  step_counters(state, cpu, start, hw.positions(), bed.box(), hw.pairs(), pair_contacts,
+                floor_contacts, hw.rebuilds() - rebuilds);
+}
+
+/// BM_ContactKernel/dry_friction with the hand-written pair loop: forces reset, then all pairs.
+void BM_ContactKernelHandwritten(benchmark::State& state) {
+  if (!hand_check().ok()) {
+    state.SkipWithError("hand-written loop disagrees with the library");
+    return;
+  }
+  hand::DryFrictionBed hw(settled_bed());
+  const T dt = time_step();
+  for (int k = 0; k < 3; ++k) {
+    hw.reset_forces();
+    hw.pair_forces(dt);
+  }
+  const std::size_t touching = hw.touching_pairs();
+
+  const double t0 = thread_cpu_seconds();
+  for (auto _ : state) {
+    hw.reset_forces();
+    hw.pair_forces(dt);
+    benchmark::DoNotOptimize(hw.force_data());
+    benchmark::ClobberMemory();
+  }
+  const double cpu = thread_cpu_seconds() - t0;
+
+  state.SetItemsProcessed(state.iterations() * std::int64_t(touching));
+  state.counters["pairs"] = double(hw.pairs());
+  state.counters["contacts_per_particle"] = 2.0 * double(touching) / double(hw.size());
+  state.counters["state_bytes"] = double(DryFriction::state_bytes);
+  per_item_ns(state, "ns_per_contact", cpu, double(touching));
 }
 
 void BM_StateBytes(benchmark::State& state) {
@@ -172,13 +679,28 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("BM_ContactKernel/dry_friction", BM_ContactKernel<DryFriction>)
       ->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("BM_ContactKernel/dry_friction_handwritten",
+                               BM_ContactKernelHandwritten)
+      ->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("BM_ContactKernel/wet_friction", BM_ContactKernel<WetFriction>)
       ->Unit(benchmark::kMicrosecond);
-  benchmark::RegisterBenchmark("BM_Step/dry", BM_Step<Dry>)->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("BM_Step/dry_friction", BM_Step<DryFriction>)
-      ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("BM_Step/wet_friction", BM_Step<WetFriction>)
-      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_Step/dry", BM_Step<BedSim<Dry>>)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(step_iterations);
+  benchmark::RegisterBenchmark("BM_Step/dry_friction", BM_Step<BedSim<DryFriction>>)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(step_iterations);
+  benchmark::RegisterBenchmark("BM_Step/dry_friction_handwritten", BM_StepHandwritten)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(step_iterations);
+  benchmark::RegisterBenchmark("BM_Step/wet_friction",
+                               BM_Step<BedSim<WetFriction, wetdem::LiquidMigration<T>>>)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(step_iterations);
+  benchmark::RegisterBenchmark("BM_Migration/wet_friction", BM_Migration)
+      ->Unit(benchmark::kMicrosecond)
+      ->Iterations(step_iterations)
+      ->UseManualTime();
   benchmark::RegisterBenchmark("BM_StateBytes", BM_StateBytes);
 
   benchmark::RunSpecifiedBenchmarks();

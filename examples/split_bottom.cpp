@@ -41,6 +41,7 @@ struct Config {
   // Particles and contacts (Sec. II B, Table I)
   double mean_radius = 1.1e-3, density = 2000;
   double stiffness = 120, damping = 5e-3, friction = 0.01;
+  double wall_friction = 0.5; // the paper is silent; the bottom must be able to drag the bed
   double surface_tension = 0.01, contact_angle_deg = 20;
   // Liquid (Sec. II C-D)
   double film_volume = 50e-12, beta = 0.03;
@@ -76,7 +77,7 @@ long particle_count(const Config& c) {
   return std::lround(c.solid_fraction * area * c.fill_height / mean_volume);
 }
 
-Wet make_model(const Config& c) {
+Wet make_model(const Config& c, double friction) {
   LinearViscoelastic<>::Params n;
   n.stiffness = c.stiffness;
   n.damping = c.damping;
@@ -85,7 +86,7 @@ Wet make_model(const Config& c) {
   w.contact_angle = c.contact_angle_deg * pi<double> / 180;
   w.mean_radius = c.mean_radius;
   return Wet(LinearViscoelastic<>(n), Cap(w),
-             SlidingFriction<>(SlidingFriction<>::for_normal(c.friction, c.stiffness, c.damping)));
+             SlidingFriction<>(SlidingFriction<>::for_normal(friction, c.stiffness, c.damping)));
 }
 
 LiquidMigration<> make_liquid(const Config& c) {
@@ -150,6 +151,11 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--friction", c.friction, "mu_p, sliding friction coefficient [-]")
+      ->group(mat)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--wall-friction", c.wall_friction,
+                 "sliding friction of particle-wall contacts [-]")
       ->group(mat)
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -241,9 +247,10 @@ struct Cell {
   }
 
   explicit Cell(const Config& c)
-      : cfg(c), sim(make_model(c), params(c, make_model(c)),
+      : cfg(c), sim(make_model(c, c.friction), params(c, make_model(c, c.friction)),
                     Wedge<>(c.angle_deg * pi<double> / 180), make_liquid(c)),
         omega(2 * pi<double> * c.rotation) {
+    sim.set_wall_model(make_model(c, c.wall_friction));
     auto& w = sim.walls();
     w.add(CylinderWall<>(c.outer_radius, Side::inside));         // rotates once shearing starts
     w.add(CylinderWall<>(c.inner_radius, Side::outside));        // fixed
@@ -399,7 +406,7 @@ public:
       : folder_(folder), index_(folder / "particles.pvd") {}
   void write(const Sim& sim) {
     const auto share = sim.liquid().bridge_share<Wet>(sim.particles().size(),
-                                                       sim.neighbors().pairs(), sim.walls());
+                                                      sim.neighbors().pairs(), sim.walls());
     const auto counts = count_contacts(sim);
     char name[64];
     std::snprintf(name, sizeof name, "particles_%05d.vtp", count_++);
@@ -495,6 +502,8 @@ int main(int argc, char** argv) {
     std::printf("relaxed at t = %.3f s: E_kin/E_pot = %.2e\n", sim.time(),
                 kinetic_energy(sim.particles()) / cell.potential_energy());
 
+    save_checkpoint(sim, (fs::path(cfg.output) / "relaxed.ckpt").string());
+
     // Wet.
     sim.detect();
     const double total = cfg.film_volume * double(sim.particles().size());
@@ -522,13 +531,15 @@ int main(int argc, char** argv) {
     run_phase(cell, series, shots, "shear", t_end, [&] { return sim.time() >= t_end; });
     series.row(cell, "shear");
     shots.write(sim);
+    save_checkpoint(sim, (fs::path(cfg.output) / "final.ckpt").string());
     const auto b = sim.liquid().balance<Wet>(sim.neighbors().pairs(), sim.walls());
     std::printf("sheared to gamma_g = %.2f at t = %.3f s; liquid: %.4f ul (relative change "
                 "%.1e)\n",
                 cell.global_shear(), sim.time(), b.total() * 1e9,
                 std::abs(b.total() - total) / total);
     std::printf("outputs in %s/: particles.pvd (open it in ParaView, with the wall_*.vtp files), "
-                "series.csv (time series), config.ini (every setting used)\n",
+                "series.csv (time series), config.ini (every setting used), relaxed.ckpt and final.ckpt "
+                "(checkpoints)\n",
                 cfg.output.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wetdem_split_bottom: %s\n", e.what());

@@ -96,6 +96,7 @@ public:
 
   void resize(std::size_t n) { film.resize(n, T(0)); }
   void permute(const std::vector<Index>& order) {
+    resize(order.size());
     std::vector<T> out(order.size());
     for (std::size_t k = 0; k < order.size(); ++k)
       out[k] = film[order[k]];
@@ -323,8 +324,10 @@ private:
       const T take = std::min(offered, room);
       // Neither film gives more than it offered, and the bridge never ends above V_max: what
       // rounding would put beyond either goes back to film a.
-      const T take_a = std::min(take * (oa / offered), oa);
-      const T take_b = std::min(take - take_a, ob);
+      // available() again: a particle forming several bridges in one step offers each V_f/n,
+      // and n rounded shares could otherwise take an ulp more than the film holds.
+      const T take_a = std::min({take * (oa / offered), oa, available(a)});
+      const T take_b = std::min({take - take_a, ob, available(b)});
       film[a] -= take_a;
       film[b] -= take_b;
       const T filled = s.volume + (take_a + take_b);
@@ -336,7 +339,7 @@ private:
 
   template <class Model, class B>
   void fill_wall(const Capillary& cap, const Particles<T>& p, B& s, Index a, T oa) {
-    const T take = std::min(oa, std::max(p_.max_volume - s.volume, T(0)));
+    const T take = std::min({oa, std::max(p_.max_volume - s.volume, T(0)), available(a)});
     if (take > T(0)) {
       film[a] -= take;
       const T filled = s.volume + take, kept = std::min(filled, p_.max_volume);

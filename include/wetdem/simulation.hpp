@@ -53,7 +53,7 @@ public:
 
   Simulation(const Model& model, const Params& params, const Domain& domain = Domain(),
              const Liquid& liquid = Liquid())
-      : model_(model), params_(params), domain_(domain), liquid_(liquid),
+      : model_(model), wall_model_(model), params_(params), domain_(domain), liquid_(liquid),
         neighbors_(params.skin, model.reach()) {
     detail::require_positive("dt", params.dt);
     for (int d = 0; d < 3; ++d)
@@ -70,6 +70,10 @@ public:
   Particles<T>& particles() { return particles_; }
   const Particles<T>& particles() const { return particles_; }
   const Model& model() const { return model_; }
+  /// The model of particle-wall contacts: the particle model unless set otherwise (walls often
+  /// differ from the particles, e.g. in friction). Same laws, other parameters.
+  const Model& wall_model() const { return wall_model_; }
+  void set_wall_model(const Model& m) { wall_model_ = m; }
   const Domain& domain() const { return domain_; }
   Liquid& liquid() { return liquid_; }
   const Liquid& liquid() const { return liquid_; }
@@ -157,7 +161,7 @@ private:
     particles_.reset_forces(params_.gravity);
     const std::size_t pair_seen = pair_events_.size(), wall_seen = wall_events_.size();
     evaluate_pairs(model_, particles_, neighbors_.pairs(), domain_, dt, pair_events_);
-    walls_.evaluate(model_, particles_, dt, wall_events_);
+    walls_.evaluate(wall_model_, particles_, dt, wall_events_);
     if (pair_events_.size() > pair_seen || wall_events_.size() > wall_seen) {
 #ifndef NDEBUG
       const T before = liquid_total() + ruptured_volume(pair_seen, wall_seen);
@@ -206,7 +210,7 @@ private:
     }
   }
 
-  Model model_;
+  Model model_, wall_model_;
   Params params_;
   Domain domain_;
   Liquid liquid_;

@@ -4,6 +4,7 @@
 
 #include "annulus_wall.hpp"
 #include "box.hpp"
+#include "checkpoint.hpp"
 #include "config.hpp"
 #include "contact.hpp"
 #include "contact_events.hpp"
