@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include "box.hpp"
@@ -170,7 +171,9 @@ private:
 #ifndef NDEBUG
       // Debug builds check that migration conserved liquid; Release builds skip the O(N) sums.
       const T after = liquid_total();
-      WETDEM_ASSERT(std::abs(after - before) <= T(1e-12) * std::max(std::abs(before), T(1e-300)));
+      WETDEM_ASSERT(std::abs(after - before) <=
+                    T(1000) * std::numeric_limits<T>::epsilon() *
+                        std::max(std::abs(before), std::numeric_limits<T>::min()));
 #endif
     }
     primed_ = true;
