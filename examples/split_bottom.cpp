@@ -23,79 +23,12 @@
 
 using namespace wetdem;
 
+#include "split_bottom.hpp"
+
+using namespace split_bottom;
+
 namespace {
 
-using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
-using Cap = WillettCapillary<>;
-using Sim = Simulation<Wet, Wedge<>, WallTypes<CylinderWall<>, AnnulusWall<>>, LiquidMigration<>>;
-
-/// Every setting of a run, in SI units unless the name says otherwise.
-struct Config {
-  // Geometry (Sec. II A)
-  double outer_radius = 0.110, inner_radius = 0.0147, split_radius = 0.085;
-  double rotation = 0.19;     // Omega [rev/s] of the outer cylinder and outer bottom
-  double angle_deg = 30;      // wedge opening [deg]; 360 is the full cell
-  double fill_height = 0.040; // H [m], sets the particle count unless `particles` is given
-  long particles = 0;         // 0: derived from fill_height
-  double solid_fraction = 0.6;
-  // Particles and contacts (Sec. II B, Table I)
-  double mean_radius = 1.1e-3, density = 2000;
-  double stiffness = 120, damping = 5e-3, friction = 0.01;
-  double wall_friction = 0.5; // the paper is silent; the bottom must be able to drag the bed
-  double surface_tension = 0.01, contact_angle_deg = 20;
-  // Liquid (Sec. II C-D)
-  double film_volume = 50e-12, beta = 0.03;
-  std::string initial = "A";
-  // Run control
-  double steps_per_collision = 50, skin = 0.2e-3;
-  double relax_ratio = 1e-3, max_pour_time = 2.0;
-  double shear_strain = 2.0; // global shear gamma_g to reach
-  double snapshot_interval = 0.05, series_interval = 0.005;
-  std::string output = "split_bottom_output";
-  unsigned seed = 1;
-  bool quick = false;
-};
-
-double mean_pair_mass(const Config& c) {
-  const double m = c.density * 4.0 / 3.0 * pi<double> * std::pow(c.mean_radius, 3);
-  return m / 2;
-}
-
-/// Radii are uniform in [r_min, 2 r_min] with mean r_p: r_min = 2 r_p / 3.
-double min_radius(const Config& c) {
-  return 2 * c.mean_radius / 3;
-}
-
-long particle_count(const Config& c) {
-  if (c.particles > 0)
-    return c.particles;
-  const double rmin = min_radius(c);
-  const double mean_volume =
-      4.0 / 3.0 * pi<double> * 3.75 * rmin * rmin * rmin; // <r^3> = 3.75 r_min^3
-  const double area = c.angle_deg / 360 * pi<double> *
-                      (c.outer_radius * c.outer_radius - c.inner_radius * c.inner_radius);
-  return std::lround(c.solid_fraction * area * c.fill_height / mean_volume);
-}
-
-Wet make_model(const Config& c, double friction) {
-  LinearViscoelastic<>::Params n;
-  n.stiffness = c.stiffness;
-  n.damping = c.damping;
-  Cap::Params w;
-  w.surface_tension = c.surface_tension;
-  w.contact_angle = c.contact_angle_deg * pi<double> / 180;
-  w.mean_radius = c.mean_radius;
-  return Wet(LinearViscoelastic<>(n), Cap(w),
-             SlidingFriction<>(SlidingFriction<>::for_normal(friction, c.stiffness, c.damping)));
-}
-
-LiquidMigration<> make_liquid(const Config& c) {
-  LiquidMigration<>::Params l;
-  l.max_volume = LiquidMigration<>::max_volume_for(c.beta, c.mean_radius);
-  return LiquidMigration<>(l);
-}
-
-/// Parses the command line and an optional configuration file; throws CLI::ParseError.
 void parse(CLI::App& app, Config& c, int argc, char** argv) {
   app.set_config("--config", "", "read options from an INI/TOML file");
   app.add_flag("--quick", c.quick, "shallow wedge (12 mm fill), short shear (gamma_g = 0.5)");
@@ -158,6 +91,10 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
                  "sliding friction of particle-wall contacts [-]")
       ->group(mat)
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--rough-bottom", c.rough_bottom,
+                 "glue a layer of spheres (radius r_p) to the bottom")
+      ->group(mat)
       ->capture_default_str();
   app.add_option("--surface-tension", c.surface_tension, "sigma [N/m]")
       ->group(mat)
@@ -227,120 +164,6 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
             " < " + std::to_string(c.split_radius) + " < " + std::to_string(c.outer_radius));
 }
 
-} // namespace
-
-namespace {
-
-/// The cell: wedge domain, cylinders, split bottom, particles on a loose lattice above the floor.
-struct Cell {
-  Config cfg;
-  Sim sim;
-  double omega; // angular velocity of the rotating parts [rad/s]
-  double shear_start = 0;
-
-  static Sim::Params params(const Config& c, const Wet& model) {
-    Sim::Params sp;
-    sp.dt =
-        model.get<LinearViscoelastic<>>().collision_time(mean_pair_mass(c)) / c.steps_per_collision;
-    sp.skin = c.skin;
-    return sp;
-  }
-
-  explicit Cell(const Config& c)
-      : cfg(c), sim(make_model(c, c.friction), params(c, make_model(c, c.friction)),
-                    Wedge<>(c.angle_deg * pi<double> / 180), make_liquid(c)),
-        omega(2 * pi<double> * c.rotation) {
-    sim.set_wall_model(make_model(c, c.wall_friction));
-    auto& w = sim.walls();
-    w.add(CylinderWall<>(c.outer_radius, Side::inside));         // rotates once shearing starts
-    w.add(CylinderWall<>(c.inner_radius, Side::outside));        // fixed
-    w.add(AnnulusWall<>(0, 0, c.split_radius));                  // fixed inner bottom
-    w.add(AnnulusWall<>(0, c.split_radius, 2 * c.outer_radius)); // rotating outer bottom
-    place_particles();
-  }
-
-  void place_particles() {
-    const long n = particle_count(cfg);
-    const double rmin = min_radius(cfg), rmax = 2 * rmin, d = 2.1 * rmax;
-    const double angle = cfg.angle_deg * pi<double> / 180;
-    std::mt19937_64 rng(cfg.seed);
-    std::uniform_real_distribution<double> radius(rmin, rmax), jitter(-0.02 * d, 0.02 * d);
-    auto& p = sim.particles();
-    for (int layer = 0; long(p.size()) < n; ++layer) {
-      const double z = rmax + layer * d;
-      for (double x = d / 2; x < cfg.outer_radius && long(p.size()) < n; x += d)
-        for (double y = -cfg.outer_radius; y < cfg.outer_radius && long(p.size()) < n; y += d) {
-          const double rho = std::hypot(x, y), theta = Wedge<>::azimuth({x, y, 0});
-          if (rho < cfg.inner_radius + d / 2 || rho > cfg.outer_radius - d / 2)
-            continue;
-          if (angle < 2 * pi<double> - 1e-9 &&
-              (theta * rho < d / 2 || (angle - theta) * rho < d / 2 || theta > angle))
-            continue;
-          p.add({x + jitter(rng), y + jitter(rng), z}, radius(rng), cfg.density, Motion::free,
-                {jitter(rng), jitter(rng), 0});
-        }
-      if (layer > 100000)
-        break;
-    }
-  }
-
-  void set_rotation(double w) {
-    sim.walls().of_type<CylinderWall<>>()[0].set_omega(w);
-    sim.walls().of_type<AnnulusWall<>>()[1].set_omega(w);
-  }
-
-  double global_shear() const {
-    return omega * cfg.outer_radius * (sim.time() - shear_start) /
-           (cfg.outer_radius - cfg.inner_radius);
-  }
-
-  /// Potential energy of the particles above their resting height on the floor.
-  double potential_energy() const {
-    const auto& p = sim.particles();
-    double e = 0;
-    for (std::size_t k = 0; k < p.size(); ++k)
-      e += p.m[k] * 9.81 * std::max(p.x[k][2] - p.r[k], 0.0);
-    return e;
-  }
-
-  double elastic_energy() const {
-    const auto& p = sim.particles();
-    const auto& l = sim.neighbors().pairs();
-    const auto& law = sim.model().get<LinearViscoelastic<>>();
-    double e = 0;
-    for (std::size_t k = 0; k < l.size(); ++k) {
-      const Vec3<double> d = sim.domain().image_position(l.image[k], p.x[l.j[k]]) - p.x[l.i[k]];
-      e += law.elastic_energy(p.r[l.i[k]] + p.r[l.j[k]] - d.norm());
-    }
-    return e;
-  }
-};
-
-/// Contacts, wet contacts (bridges holding liquid) and wet contacts per particle.
-struct ContactCounts {
-  std::size_t contacts = 0, wet = 0;
-  std::vector<double> wet_per_particle;
-};
-
-ContactCounts count_contacts(const Sim& sim) {
-  ContactCounts c;
-  const auto& l = sim.neighbors().pairs();
-  c.wet_per_particle.assign(sim.particles().size(), 0);
-  for (std::size_t k = 0; k < l.size(); ++k) {
-    const auto& b = Wet::state_of<Cap>(l.state[k]);
-    if (!Cap::bonded(b))
-      continue;
-    ++c.contacts;
-    if (b.volume > 0) {
-      ++c.wet;
-      ++c.wet_per_particle[l.i[k]];
-      ++c.wet_per_particle[l.j[k]];
-    }
-  }
-  return c;
-}
-
-/// One line of progress on long work: phase, simulated time, speed and time left.
 class Progress {
 public:
   void start(const char* phase, double t_end, double t_now) {
@@ -410,16 +233,21 @@ public:
     const auto counts = count_contacts(sim);
     char name[64];
     std::snprintf(name, sizeof name, "particles_%05d.vtp", count_++);
+    glued_.resize(sim.particles().size());
+    for (std::size_t k = 0; k < glued_.size(); ++k)
+      glued_[k] = sim.particles().motion[k] != Motion::free;
     write_particles_vtp(folder_ / name, sim.particles(),
                         {{"film_volume", sim.liquid().film},
                          {"bridge_liquid", share},
-                         {"wet_contacts", counts.wet_per_particle}});
+                         {"wet_contacts", counts.wet_per_particle},
+                         {"glued", glued_}});
     index_.add(sim.time(), name);
   }
 
 private:
   std::filesystem::path folder_;
   PvdIndex index_;
+  std::vector<int> glued_;
   int count_ = 0;
 };
 
@@ -445,7 +273,7 @@ void run_phase(Cell& cell, Series& series, Snapshots& shots, const char* phase, 
   const double every = cell.cfg.series_interval, shot_every = cell.cfg.snapshot_interval;
   double next_row = sim.time(), next_shot = sim.time();
   while (!done()) {
-    sim.step();
+    cell.step();
     if (sim.time() >= next_row) {
       series.row(cell, phase);
       next_row += every;
@@ -478,9 +306,10 @@ int main(int argc, char** argv) {
     Sim& sim = cell.sim;
     const auto& law = sim.model().get<LinearViscoelastic<>>();
     const double vmax = sim.liquid().params().max_volume;
-    std::printf("split-bottom cell: %.0f deg wedge, %zu particles, dt = %.3g s (t_c = %.3g s, e = "
+    std::printf("split-bottom cell: %.0f deg wedge, %zu particles (%zu glued to the bottom), dt = "
+                "%.3g s (t_c = %.3g s, e = "
                 "%.3f), V_max = %.1f nl, S_c(V_max) = %.3f mm\n",
-                cfg.angle_deg, sim.particles().size(), sim.params().dt,
+                cfg.angle_deg, sim.particles().size(), cell.glued(), sim.params().dt,
                 law.collision_time(mean_pair_mass(cfg)), law.restitution(mean_pair_mass(cfg)),
                 vmax * 1e12, sim.model().get<Cap>().rupture_distance(vmax) * 1e3);
     Series series((fs::path(cfg.output) / "series.csv").string());
@@ -537,10 +366,11 @@ int main(int argc, char** argv) {
                 "%.1e)\n",
                 cell.global_shear(), sim.time(), b.total() * 1e9,
                 std::abs(b.total() - total) / total);
-    std::printf("outputs in %s/: particles.pvd (open it in ParaView, with the wall_*.vtp files), "
-                "series.csv (time series), config.ini (every setting used), relaxed.ckpt and final.ckpt "
-                "(checkpoints)\n",
-                cfg.output.c_str());
+    std::printf(
+        "outputs in %s/: particles.pvd (open it in ParaView, with the wall_*.vtp files), "
+        "series.csv (time series), config.ini (every setting used), relaxed.ckpt and final.ckpt "
+        "(checkpoints)\n",
+        cfg.output.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wetdem_split_bottom: %s\n", e.what());
     return 1;

@@ -40,8 +40,11 @@ def main():
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     xs, ys, zs, ratio, rs = [], [], [], [], []
-    for (x, y, z), (vx, vy, vz), r in zip(d['Points'] if 'Points' in d else d['points'],
-                                          d['velocity'], d['radius']):
+    glued = d.get('glued', [0] * len(d['radius']))
+    for (x, y, z), (vx, vy, vz), r, g in zip(d['Points'] if 'Points' in d else d['points'],
+                                             d['velocity'], d['radius'], glued):
+        if g:
+            continue
         rho = math.hypot(x, y)
         omega = (x * vy - y * vx) / (rho * rho)
         xs.append(x * 1e3), ys.append(y * 1e3), zs.append(z * 1e3), rs.append(rho * 1e3)

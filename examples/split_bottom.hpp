@@ -1,0 +1,273 @@
+#pragma once
+// The split-bottom ring shear cell of the example driver (examples/split_bottom.cpp): its
+// settings, the scene built from them and the driving of its rotating bottom. A header of its
+// own so that tests can build the same cell.
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <wetdem/wetdem.hpp>
+
+namespace split_bottom {
+
+using namespace wetdem;
+
+using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
+using Cap = WillettCapillary<>;
+using Sim = Simulation<Wet, Wedge<>, WallTypes<CylinderWall<>, AnnulusWall<>>, LiquidMigration<>>;
+
+/// Every setting of a run, in SI units unless the name says otherwise.
+struct Config {
+  // Geometry (Sec. II A)
+  double outer_radius = 0.110, inner_radius = 0.0147, split_radius = 0.085;
+  double rotation = 0.19;     // Omega [rev/s] of the outer cylinder and outer bottom
+  double angle_deg = 30;      // wedge opening [deg]; 360 is the full cell
+  double fill_height = 0.040; // H [m], sets the particle count unless `particles` is given
+  long particles = 0;         // 0: derived from fill_height
+  double solid_fraction = 0.6;
+  // Particles and contacts (Sec. II B, Table I)
+  double mean_radius = 1.1e-3, density = 2000;
+  double stiffness = 120, damping = 5e-3, friction = 0.01;
+  double wall_friction = 0.5; // the paper is silent; the bottom must be able to drag the bed
+  bool rough_bottom = true;   // a layer of glued spheres on the bottom, rotating outside R_s
+  double surface_tension = 0.01, contact_angle_deg = 20;
+  // Liquid (Sec. II C-D)
+  double film_volume = 50e-12, beta = 0.03;
+  std::string initial = "A";
+  // Run control
+  double steps_per_collision = 50, skin = 0.2e-3;
+  double relax_ratio = 1e-3, max_pour_time = 2.0;
+  double shear_strain = 2.0; // global shear gamma_g to reach
+  double snapshot_interval = 0.05, series_interval = 0.005;
+  std::string output = "split_bottom_output";
+  unsigned seed = 1;
+  bool quick = false;
+};
+
+inline double mean_pair_mass(const Config& c) {
+  const double m = c.density * 4.0 / 3.0 * pi<double> * std::pow(c.mean_radius, 3);
+  return m / 2;
+}
+
+/// Radii are uniform in [r_min, 2 r_min] with mean r_p: r_min = 2 r_p / 3.
+inline double min_radius(const Config& c) {
+  return 2 * c.mean_radius / 3;
+}
+
+inline long particle_count(const Config& c) {
+  if (c.particles > 0)
+    return c.particles;
+  const double rmin = min_radius(c);
+  const double mean_volume =
+      4.0 / 3.0 * pi<double> * 3.75 * rmin * rmin * rmin; // <r^3> = 3.75 r_min^3
+  const double area = c.angle_deg / 360 * pi<double> *
+                      (c.outer_radius * c.outer_radius - c.inner_radius * c.inner_radius);
+  return std::lround(c.solid_fraction * area * c.fill_height / mean_volume);
+}
+
+inline Wet make_model(const Config& c, double friction) {
+  LinearViscoelastic<>::Params n;
+  n.stiffness = c.stiffness;
+  n.damping = c.damping;
+  Cap::Params w;
+  w.surface_tension = c.surface_tension;
+  w.contact_angle = c.contact_angle_deg * pi<double> / 180;
+  w.mean_radius = c.mean_radius;
+  return Wet(LinearViscoelastic<>(n), Cap(w),
+             SlidingFriction<>(SlidingFriction<>::for_normal(friction, c.stiffness, c.damping)));
+}
+
+inline LiquidMigration<> make_liquid(const Config& c) {
+  LiquidMigration<>::Params l;
+  l.max_volume = LiquidMigration<>::max_volume_for(c.beta, c.mean_radius);
+  return LiquidMigration<>(l);
+}
+
+/// Parses the command line and an optional configuration file; throws CLI::ParseError.
+
+/// The cell: wedge domain, cylinders, split bottom, particles on a loose lattice above the floor.
+struct Cell {
+  Config cfg;
+  Sim sim;
+  double omega; // angular velocity of the rotating parts [rad/s]
+  double shear_start = 0;
+
+  static Sim::Params params(const Config& c, const Wet& model) {
+    Sim::Params sp;
+    sp.dt =
+        model.get<LinearViscoelastic<>>().collision_time(mean_pair_mass(c)) / c.steps_per_collision;
+    sp.skin = c.skin;
+    return sp;
+  }
+
+  explicit Cell(const Config& c)
+      : cfg(c), sim(make_model(c, c.friction), params(c, make_model(c, c.friction)),
+                    Wedge<>(c.angle_deg * pi<double> / 180), make_liquid(c)),
+        omega(2 * pi<double> * c.rotation) {
+    sim.set_wall_model(make_model(c, c.wall_friction));
+    auto& w = sim.walls();
+    w.add(CylinderWall<>(c.outer_radius, Side::inside));         // rotates once shearing starts
+    w.add(CylinderWall<>(c.inner_radius, Side::outside));        // fixed
+    w.add(AnnulusWall<>(0, 0, c.split_radius));                  // fixed inner bottom
+    w.add(AnnulusWall<>(0, c.split_radius, 2 * c.outer_radius)); // rotating outer bottom
+    if (c.rough_bottom)
+      glue_bottom();
+    place_particles();
+  }
+
+  /// A triangular layer of spheres of radius r_p with centres on the floor: fixed inside R_s,
+  /// kinematic outside it (carried round with the outer bottom once shearing starts). Without it
+  /// the bottom layer of the bed would roll over a smooth floor without resistance.
+  void glue_bottom() {
+    const double rp = cfg.mean_radius, d = 2 * rp, angle = cfg.angle_deg * pi<double> / 180;
+    const bool full = angle > 2 * pi<double> - 1e-9;
+    auto& p = sim.particles();
+    for (int row = 0;; ++row) {
+      const double y = -cfg.outer_radius + row * d * std::sqrt(3.0) / 2;
+      if (y > cfg.outer_radius)
+        break;
+      for (double x = -cfg.outer_radius + (row % 2) * rp; x < cfg.outer_radius; x += d) {
+        const double rho = std::hypot(x, y), theta = Wedge<>::azimuth({x, y, 0});
+        if (rho < cfg.inner_radius + rp || rho > cfg.outer_radius - rp)
+          continue;
+        if (!full && (theta >= angle || theta * rho < rp || (angle - theta) * rho < rp))
+          continue;
+        const bool moves = rho >= cfg.split_radius;
+        const Index k =
+            p.add({x, y, 0}, rp, cfg.density, moves ? Motion::kinematic : Motion::fixed);
+        if (moves) {
+          carried.push_back(k);
+          carried_radius.push_back(rho);
+        }
+      }
+    }
+  }
+
+  /// Sets the velocity of the carried bottom spheres to the rotating bottom's (before a step)
+  /// and puts them back on their circle (after it: the straight drift of one step would let them
+  /// spiral outwards by (omega dt)^2 / 2 of the radius per step).
+  void drive_bottom(double w) {
+    auto& p = sim.particles();
+    for (Index k : carried) {
+      p.v[k] = Vec3<double>(-w * p.x[k][1], w * p.x[k][0], 0);
+      p.w[k] = Vec3<double>(0, 0, w);
+    }
+  }
+  void keep_on_circles() {
+    auto& p = sim.particles();
+    for (std::size_t q = 0; q < carried.size(); ++q) {
+      auto& x = p.x[carried[q]];
+      const double s = carried_radius[q] / std::hypot(x[0], x[1]);
+      x[0] *= s;
+      x[1] *= s;
+    }
+  }
+
+  std::size_t glued() const {
+    std::size_t n = 0;
+    for (auto m : sim.particles().motion)
+      n += m != Motion::free;
+    return n;
+  }
+
+  std::vector<Index> carried;
+  std::vector<double> carried_radius;
+
+  void place_particles() {
+    const long n = particle_count(cfg) + long(sim.particles().size()); // after the glued layer
+    const double base = cfg.rough_bottom ? 2 * cfg.mean_radius : 0;
+    const double rmin = min_radius(cfg), rmax = 2 * rmin, d = 2.1 * rmax;
+    const double angle = cfg.angle_deg * pi<double> / 180;
+    std::mt19937_64 rng(cfg.seed);
+    std::uniform_real_distribution<double> radius(rmin, rmax), jitter(-0.02 * d, 0.02 * d);
+    auto& p = sim.particles();
+    for (int layer = 0; long(p.size()) < n; ++layer) {
+      const double z = base + rmax + layer * d;
+      for (double x = d / 2; x < cfg.outer_radius && long(p.size()) < n; x += d)
+        for (double y = -cfg.outer_radius; y < cfg.outer_radius && long(p.size()) < n; y += d) {
+          const double rho = std::hypot(x, y), theta = Wedge<>::azimuth({x, y, 0});
+          if (rho < cfg.inner_radius + d / 2 || rho > cfg.outer_radius - d / 2)
+            continue;
+          if (angle < 2 * pi<double> - 1e-9 &&
+              (theta * rho < d / 2 || (angle - theta) * rho < d / 2 || theta > angle))
+            continue;
+          p.add({x + jitter(rng), y + jitter(rng), z}, radius(rng), cfg.density, Motion::free,
+                {jitter(rng), jitter(rng), 0});
+        }
+      if (layer > 100000)
+        break;
+    }
+  }
+
+  void set_rotation(double w) {
+    sim.walls().of_type<CylinderWall<>>()[0].set_omega(w);
+    sim.walls().of_type<AnnulusWall<>>()[1].set_omega(w);
+    rotation_now = w;
+  }
+  double rotation_now = 0;
+
+  void step() {
+    if (!carried.empty() && rotation_now != 0)
+      drive_bottom(rotation_now);
+    sim.step();
+    if (!carried.empty() && rotation_now != 0)
+      keep_on_circles();
+  }
+
+  double global_shear() const {
+    return omega * cfg.outer_radius * (sim.time() - shear_start) /
+           (cfg.outer_radius - cfg.inner_radius);
+  }
+
+  /// Potential energy of the particles above their resting height on the floor.
+  double potential_energy() const {
+    const auto& p = sim.particles();
+    double e = 0;
+    for (std::size_t k = 0; k < p.size(); ++k)
+      e += p.m[k] * 9.81 * std::max(p.x[k][2] - p.r[k], 0.0);
+    return e;
+  }
+
+  double elastic_energy() const {
+    const auto& p = sim.particles();
+    const auto& l = sim.neighbors().pairs();
+    const auto& law = sim.model().get<LinearViscoelastic<>>();
+    double e = 0;
+    for (std::size_t k = 0; k < l.size(); ++k) {
+      const Vec3<double> d = sim.domain().image_position(l.image[k], p.x[l.j[k]]) - p.x[l.i[k]];
+      e += law.elastic_energy(p.r[l.i[k]] + p.r[l.j[k]] - d.norm());
+    }
+    return e;
+  }
+};
+
+/// Contacts, wet contacts (bridges holding liquid) and wet contacts per particle.
+struct ContactCounts {
+  std::size_t contacts = 0, wet = 0;
+  std::vector<double> wet_per_particle;
+};
+
+inline ContactCounts count_contacts(const Sim& sim) {
+  ContactCounts c;
+  const auto& l = sim.neighbors().pairs();
+  c.wet_per_particle.assign(sim.particles().size(), 0);
+  for (std::size_t k = 0; k < l.size(); ++k) {
+    const auto& b = Wet::state_of<Cap>(l.state[k]);
+    if (!Cap::bonded(b))
+      continue;
+    ++c.contacts;
+    if (b.volume > 0) {
+      ++c.wet;
+      ++c.wet_per_particle[l.i[k]];
+      ++c.wet_per_particle[l.j[k]];
+    }
+  }
+  return c;
+}
+
+/// One line of progress on long work: phase, simulated time, speed and time left.
+
+} // namespace split_bottom
