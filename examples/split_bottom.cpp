@@ -30,6 +30,13 @@ using namespace split_bottom;
 namespace {
 
 void parse(CLI::App& app, Config& c, int argc, char** argv) {
+  // --quick changes defaults, so it is looked at first: the option table, --help and the
+  // configuration written back then show the values the run uses.
+  for (int k = 1; k < argc; ++k)
+    if (std::string(argv[k]) == "--quick") {
+      c.fill_height = 0.012;
+      c.shear_strain = 0.5;
+    }
   app.set_config("--config", "", "read options from an INI/TOML file");
   app.add_flag("--quick", c.quick, "shallow wedge (12 mm fill), short shear (gamma_g = 0.5)");
   auto geo = "Geometry";
@@ -146,17 +153,19 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
       ->group(run)
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--checkpoint-interval", c.checkpoint_interval, "time between checkpoints [s]")
+      ->group(run)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_flag("--resume", c.resume,
+               "continue the run in --output from its last checkpoint (give the same options, e.g. "
+               "--config OUTPUT/config.ini)")
+      ->group(run);
   app.add_option("--output", c.output, "output folder")->group(run)->capture_default_str();
   app.add_option("--seed", c.seed, "seed of radii, placement and initial condition A")
       ->group(run)
       ->capture_default_str();
   app.parse(argc, argv);
-  if (c.quick) {
-    if (app.count("--fill-height") == 0)
-      c.fill_height = 0.012;
-    if (app.count("--shear-strain") == 0)
-      c.shear_strain = 0.5;
-  }
   if (!(c.inner_radius < c.split_radius && c.split_radius < c.outer_radius))
     throw CLI::ValidationError(
         "--split-radius",
@@ -198,9 +207,24 @@ namespace {
 /// The CSV time series of the run.
 class Series {
 public:
-  explicit Series(const std::string& path) : out_(path) {
+  /// A new series, or (resume) the old one cut back to the rows up to time `until`.
+  Series(const std::string& path, bool resume, double until) {
+    if (resume) {
+      std::ifstream in(path);
+      std::string line, kept;
+      for (bool header = true; std::getline(in, line); header = false)
+        if (header || std::stod(line.substr(0, line.find(','))) <= until)
+          kept += line + '\n';
+      out_.open(path);
+      out_ << kept;
+    } else {
+      out_.open(path);
+    }
     if (!out_)
       throw std::runtime_error("cannot write " + path);
+    out_.precision(17);
+    if (resume)
+      return;
     out_ << "t,gamma_g,phase,kinetic_energy,elastic_energy,liquid_films,liquid_pair_bridges,"
             "liquid_wall_bridges,liquid_total,contacts,wet_contacts,torque_rotating_z\n";
     out_.precision(17);
@@ -227,6 +251,16 @@ class Snapshots {
 public:
   explicit Snapshots(const std::filesystem::path& folder)
       : folder_(folder), index_(folder / "particles.pvd") {}
+  /// Snapshots already written before a resume (their times, in order).
+  void restore(const std::vector<double>& times) {
+    for (double t : times) {
+      char name[64];
+      std::snprintf(name, sizeof name, "particles_%05d.vtp", count_++);
+      index_.add(t, name);
+    }
+  }
+  const std::vector<PvdIndex::Entry>& entries() const { return index_.entries(); }
+
   void write(const Sim& sim) {
     const auto share = sim.liquid().bridge_share<Wet>(sim.particles().size(),
                                                       sim.neighbors().pairs(), sim.walls());
@@ -262,25 +296,60 @@ void write_walls(const Config& c, const std::filesystem::path& folder, double he
                     seg);
 }
 
-/// Runs until `done()` is true, writing series rows, snapshots and progress on the way.
+/// Where the driver is: enough, with a library checkpoint, to continue a run exactly.
+struct DriverState {
+  int phase = 0; // 0 pour and relax, 1 shear
+  double fall = 0, shear_start = 0, rotation = 0;
+  double next_row = 0, next_shot = 0, next_checkpoint = 0;
+
+  void save(const std::filesystem::path& path, const Snapshots& shots) const {
+    std::ofstream out(path);
+    out.precision(17);
+    out << phase << ' ' << fall << ' ' << shear_start << ' ' << rotation << ' ' << next_row << ' '
+        << next_shot << ' ' << next_checkpoint << ' ' << shots.entries().size();
+    for (const auto& e : shots.entries())
+      out << ' ' << e.time;
+    out << '\n';
+    if (!out)
+      throw std::runtime_error("cannot write " + path.string());
+  }
+  std::vector<double> load(const std::filesystem::path& path) {
+    std::ifstream in(path);
+    std::size_t n = 0;
+    in >> phase >> fall >> shear_start >> rotation >> next_row >> next_shot >> next_checkpoint >> n;
+    std::vector<double> times(n);
+    for (auto& t : times)
+      in >> t;
+    if (!in)
+      throw std::runtime_error("cannot read the driver state " + path.string());
+    return times;
+  }
+};
+
+/// Runs until `done()` is true, writing series rows, snapshots, checkpoints and progress.
 template <class Done>
-void run_phase(Cell& cell, Series& series, Snapshots& shots, const char* phase, double t_end,
-               Done&& done) {
+void run_phase(Cell& cell, DriverState& st, Series& series, Snapshots& shots, const char* phase,
+               double t_end, Done&& done) {
+  namespace fs = std::filesystem;
   Progress progress;
   Sim& sim = cell.sim;
   progress.start(phase, t_end, sim.time());
   const std::uint64_t first = sim.steps();
-  const double every = cell.cfg.series_interval, shot_every = cell.cfg.snapshot_interval;
-  double next_row = sim.time(), next_shot = sim.time();
+  const Config& c = cell.cfg;
   while (!done()) {
     cell.step();
-    if (sim.time() >= next_row) {
+    if (sim.time() >= st.next_row) {
       series.row(cell, phase);
-      next_row += every;
+      st.next_row += c.series_interval;
     }
-    if (sim.time() >= next_shot) {
+    if (sim.time() >= st.next_shot) {
       shots.write(sim);
-      next_shot += shot_every;
+      st.next_shot += c.snapshot_interval;
+    }
+    if (sim.time() >= st.next_checkpoint) {
+      st.next_checkpoint += c.checkpoint_interval;
+      save_checkpoint(sim, (fs::path(c.output) / "checkpoint.ckpt").string());
+      st.save(fs::path(c.output) / "checkpoint.state", shots);
     }
     progress.update(sim.time(), sim.steps() - first, sim.particles().size());
   }
@@ -304,6 +373,7 @@ int main(int argc, char** argv) {
 
     Cell cell(cfg);
     Sim& sim = cell.sim;
+    // The files written before a resume stay; the configuration is written back either way.
     const auto& law = sim.model().get<LinearViscoelastic<>>();
     const double vmax = sim.liquid().params().max_volume;
     std::printf("split-bottom cell: %.0f deg wedge, %zu particles (%zu glued to the bottom), dt = "
@@ -312,52 +382,67 @@ int main(int argc, char** argv) {
                 cfg.angle_deg, sim.particles().size(), cell.glued(), sim.params().dt,
                 law.collision_time(mean_pair_mass(cfg)), law.restitution(mean_pair_mass(cfg)),
                 vmax * 1e12, sim.model().get<Cap>().rupture_distance(vmax) * 1e3);
-    Series series((fs::path(cfg.output) / "series.csv").string());
+    DriverState st;
     Snapshots shots(cfg.output);
-    write_walls(cfg, cfg.output, 1.5 * cfg.fill_height);
-
-    // Pour and relax: at least the time to fall from the top of the lattice.
-    double top = 0;
-    for (const auto& x : sim.particles().x)
-      top = std::max(top, x[2]);
-    const double fall = std::sqrt(2 * top / 9.81) + 0.05;
-    run_phase(cell, series, shots, "pour", cfg.max_pour_time, [&] {
-      if (sim.time() >= cfg.max_pour_time)
-        return true;
-      if (sim.time() < fall || sim.steps() % 200 != 0)
-        return false;
-      return kinetic_energy(sim.particles()) < cfg.relax_ratio * cell.potential_energy();
-    });
-    std::printf("relaxed at t = %.3f s: E_kin/E_pot = %.2e\n", sim.time(),
-                kinetic_energy(sim.particles()) / cell.potential_energy());
-
-    save_checkpoint(sim, (fs::path(cfg.output) / "relaxed.ckpt").string());
-
-    // Wet.
-    sim.detect();
-    const double total = cfg.film_volume * double(sim.particles().size());
-    if (cfg.initial == "A") {
-      const auto n = wet_films_then_bridges(sim.model(), sim.particles(), sim.neighbors().pairs(),
-                                            sim.domain(), sim.liquid(), cfg.film_volume, cfg.seed);
-      std::printf("initial condition A: films of %.1f nl, %zu bridges formed at contacts\n",
-                  cfg.film_volume * 1e12, n);
-    } else {
-      const auto b = spread_over_pairs(sim.model(), sim.particles(), sim.neighbors(), sim.domain(),
-                                       sim.liquid(), total);
-      std::printf("initial condition B: V_b0 = %.2f nl on %zu pairs (widest gap %.3f mm <= S_c "
-                  "%.3f mm)\n",
-                  b.volume * 1e12, b.pairs, b.widest_gap * 1e3, b.rupture * 1e3);
+    if (cfg.resume) {
+      load_checkpoint(sim, (fs::path(cfg.output) / "checkpoint.ckpt").string());
+      shots.restore(st.load(fs::path(cfg.output) / "checkpoint.state"));
+      cell.set_rotation(st.rotation);
+      cell.shear_start = st.shear_start;
+      std::printf("resumed at t = %.4f s (%s)\n", sim.time(), st.phase == 0 ? "pour" : "shear");
     }
-    sim.invalidate();
-    series.row(cell, "wet");
+    Series series((fs::path(cfg.output) / "series.csv").string(), cfg.resume, sim.time());
+    write_walls(cfg, cfg.output, 1.5 * cfg.fill_height);
+    const double total = cfg.film_volume * double(sim.particles().size());
+
+    if (st.phase == 0) {
+      // Pour and relax: at least the time to fall from the top of the lattice.
+      if (!cfg.resume) {
+        double top = 0;
+        for (const auto& x : sim.particles().x)
+          top = std::max(top, x[2]);
+        st.fall = std::sqrt(2 * top / 9.81) + 0.05;
+      }
+      run_phase(cell, st, series, shots, "pour", cfg.max_pour_time, [&] {
+        if (sim.time() >= cfg.max_pour_time)
+          return true;
+        if (sim.time() < st.fall || sim.steps() % 200 != 0)
+          return false;
+        return kinetic_energy(sim.particles()) < cfg.relax_ratio * cell.potential_energy();
+      });
+      std::printf("relaxed at t = %.3f s: E_kin/E_pot = %.2e\n", sim.time(),
+                  kinetic_energy(sim.particles()) / cell.potential_energy());
+      save_checkpoint(sim, (fs::path(cfg.output) / "relaxed.ckpt").string());
+
+      // Wet.
+      sim.detect();
+      if (cfg.initial == "A") {
+        const auto n =
+            wet_films_then_bridges(sim.model(), sim.particles(), sim.neighbors().pairs(),
+                                   sim.domain(), sim.liquid(), cfg.film_volume, cfg.seed);
+        std::printf("initial condition A: films of %.1f nl, %zu bridges formed at contacts\n",
+                    cfg.film_volume * 1e12, n);
+      } else {
+        const auto b = spread_over_pairs(sim.model(), sim.particles(), sim.neighbors(),
+                                         sim.domain(), sim.liquid(), total);
+        std::printf("initial condition B: V_b0 = %.2f nl on %zu pairs (widest gap %.3f mm <= S_c "
+                    "%.3f mm)\n",
+                    b.volume * 1e12, b.pairs, b.widest_gap * 1e3, b.rupture * 1e3);
+      }
+      sim.invalidate();
+      series.row(cell, "wet");
+      cell.set_rotation(cell.omega);
+      cell.shear_start = sim.time();
+      st.phase = 1;
+      st.rotation = cell.omega;
+      st.shear_start = cell.shear_start;
+    }
 
     // Shear.
-    cell.set_rotation(cell.omega);
-    cell.shear_start = sim.time();
     const double t_end = cell.shear_start + cfg.shear_strain *
                                                 (cfg.outer_radius - cfg.inner_radius) /
                                                 (cell.omega * cfg.outer_radius);
-    run_phase(cell, series, shots, "shear", t_end, [&] { return sim.time() >= t_end; });
+    run_phase(cell, st, series, shots, "shear", t_end, [&] { return sim.time() >= t_end; });
     series.row(cell, "shear");
     shots.write(sim);
     save_checkpoint(sim, (fs::path(cfg.output) / "final.ckpt").string());

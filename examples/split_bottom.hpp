@@ -41,7 +41,8 @@ struct Config {
   double steps_per_collision = 50, skin = 0.2e-3;
   double relax_ratio = 1e-3, max_pour_time = 2.0;
   double shear_strain = 2.0; // global shear gamma_g to reach
-  double snapshot_interval = 0.05, series_interval = 0.005;
+  double snapshot_interval = 0.05, series_interval = 0.005, checkpoint_interval = 0.25;
+  bool resume = false; // continue from checkpoint.ckpt in the output folder
   std::string output = "split_bottom_output";
   unsigned seed = 1;
   bool quick = false;

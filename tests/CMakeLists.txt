@@ -63,3 +63,11 @@ foreach(mode IN ITEMS find_package add_subdirectory)
                    -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake")
   set_tests_properties(consumer_${mode} PROPERTIES LABELS consumer TIMEOUT 300)
 endforeach()
+
+# The split-bottom example end to end (needs the examples).
+if(WETDEM_BUILD_EXAMPLES)
+  add_test(NAME split_bottom_quick_and_resume
+           COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/split_bottom_quick.sh"
+                   "$<TARGET_FILE:wetdem_split_bottom>")
+  set_tests_properties(split_bottom_quick_and_resume PROPERTIES LABELS "example" TIMEOUT 900)
+endif()
