@@ -234,8 +234,10 @@ private:
   void pair_ruptures_together(const Capillary& cap, const Particles<T>& p,
                               PairList<typename Model::state_type>& pairs,
                               const ContactEvents<T>& events) {
-    if (std::none_of(events.begin(), events.end(),
-                     [](const auto& e) { return e.kind == EventKind::ruptured; }))
+    // Ruptures of empty bridges move nothing; a step without a wet rupture skips all the work.
+    if (std::none_of(events.begin(), events.end(), [](const auto& e) {
+          return e.kind == EventKind::ruptured && e.volume > T(0);
+        }))
       return;
     mark_ruptures<Model>(p, pairs, events);
     receivers<Model>(p, pairs);
@@ -284,6 +286,19 @@ private:
                            PairList<typename Model::state_type>& pairs, WallSet& walls,
                            const ContactEvents<T>& pair_events,
                            const ContactEvents<T>& wall_events) {
+    // New bridges between empty films stay dry: a step without a fillable one skips the O(N)
+    // set-up below (in a sheared bed most films soon are empty).
+    bool fillable = false;
+    for (const auto& e : pair_events)
+      fillable |= e.kind == EventKind::formed &&
+                  (available(pairs.i[e.contact]) > T(0) || available(pairs.j[e.contact]) > T(0));
+    for (const auto& e : wall_events)
+      if (e.kind == EventKind::formed)
+        wall_slot(walls, e.contact, [&](auto& list, std::size_t k) {
+          fillable |= available(list.particle[k]) > T(0);
+        });
+    if (!fillable)
+      return;
     new_.assign(p.size(), 0);
     bool any = false;
     for (const auto& e : pair_events)

@@ -44,8 +44,14 @@ WETDEM_INLINE Contact<T> pair_contact(const Particles<T>& p, const Domain& dom, 
 /// Evaluates `model` on every listed pair and adds the forces and torques to the particles.
 /// Events (bridge formation and rupture) go to `sink`, tagged with the pair's slot in the list.
 template <class Model, class T, class Domain, class Sink>
-void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model::state_type>& list,
-                    const Domain& dom, T dt, Sink& sink) {
+void evaluate_pairs(const Model& model_in, Particles<T>& p,
+                    PairList<typename Model::state_type>& list, const Domain& dom_in, T dt,
+                    Sink& sink) {
+  // Local copies: the compiler can then keep parameters and image shifts in registers, since the
+  // force stores below cannot alias them (with references it must assume they might, and reloads
+  // them every pair: about 5 % of a step).
+  const Model model = model_in;
+  const Domain dom = dom_in;
   const std::size_t n = list.size();
   const T reach = model.reach();
   for (std::size_t k = 0; k < n; ++k) {
