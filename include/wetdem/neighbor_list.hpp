@@ -239,7 +239,6 @@ private:
 
   void push_oriented(const Particles<T>& p, const Domain& dom, const PairCandidate& c,
                      const state_type& s) {
-    (void)dom;
     if (p.id[c.i] < p.id[c.j])
       list_.push(c.i, c.j, c.image, s);
     else
@@ -247,8 +246,7 @@ private:
   }
 
   void index_old(std::size_t n) {
-    constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
-    head_.assign(n, none);
+    head_.assign(n, none_);
     next_.resize(old_.size());
     matched_.assign(old_.size(), 0);
     for (std::size_t k = old_.size(); k-- > 0;) {
