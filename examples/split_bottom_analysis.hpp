@@ -37,7 +37,8 @@ public:
   /// The analysis of a run whose shear started at cell.shear_start. Call begin() (a new run) or
   /// resume() (a run continued from a checkpoint) before the first step.
   Analysis(const Cell& cell, const std::filesystem::path& folder)
-      : cfg_(cell.cfg), folder_(folder), cg_(params(cell)), fields_index_(folder / "fields.pvd") {
+      : cfg_(cell.cfg), vmax_(cell.sim.liquid().params().max_volume), folder_(folder),
+        cg_(params(cell)), fields_index_(folder / "fields.pvd") {
     std::filesystem::create_directories(folder);
   }
 
@@ -209,7 +210,7 @@ private:
     return st;
   }
 
-  double vmax() const { return LiquidMigration<>::max_volume_for(cfg_.beta, cfg_.mean_radius); }
+  double vmax() const { return vmax_; }
 
   void write_band_row(int w, double t, double gg, double alpha, int row, double z, double strain,
                       const BandStatistics<>& st) {
@@ -268,6 +269,7 @@ private:
 
   static constexpr int bins = 100;
   Config cfg_;
+  double vmax_; // V_max of the run's liquid policy
   std::filesystem::path folder_;
   CoarseGraining<> cg_;
   std::vector<LiquidSnapshot<>> snaps_;

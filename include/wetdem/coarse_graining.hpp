@@ -313,7 +313,7 @@ private:
     const T dist = std::sqrt(dist2);
     const T volume = bridge_volume(model, s);
     const bool wet = volume > T(0);
-    const Vec3<T> point = p.x[i] + (p.r[i] - T(0.5) * c.overlap) * c.n;
+    const Vec3<T> point = contact_point(p.x[i], c);
     const RZ<T> at = cylindrical(point);
     const std::array<T, 6> sigma =
         cylindrical_stress(point, Vec3<T>(f.normal * c.n - f.tangential), d);
@@ -381,19 +381,17 @@ private:
     }
   }
 
-  std::vector<std::vector<T>*> sums() {
-    std::vector<std::vector<T>*> v = {&mass_,     &volume_, &spin_,  &number_, &film_,
-                                      &pressure_, &bridge_, &touch_, &wet_};
-    for (auto& c : stress_)
+  /// Every accumulated field, in a fixed order (the order of the saved state).
+  template <class Self> static auto sums_of(Self& self) {
+    std::vector<decltype(&self.mass_)> v = {&self.mass_,   &self.volume_, &self.spin_,
+                                            &self.number_, &self.film_,   &self.pressure_,
+                                            &self.bridge_, &self.touch_,  &self.wet_};
+    for (auto& c : self.stress_)
       v.push_back(&c);
     return v;
   }
-  std::vector<const std::vector<T>*> sums() const {
-    std::vector<const std::vector<T>*> v;
-    for (auto* x : const_cast<CoarseGraining*>(this)->sums())
-      v.push_back(x);
-    return v;
-  }
+  std::vector<std::vector<T>*> sums() { return sums_of(*this); }
+  std::vector<const std::vector<T>*> sums() const { return sums_of(*this); }
 
   Params p_;
   std::vector<T> mass_, volume_, spin_, number_, film_, pressure_, bridge_, touch_, wet_;

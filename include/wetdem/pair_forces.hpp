@@ -44,6 +44,12 @@ WETDEM_INLINE Contact<T> pair_contact(const Particles<T>& p, const Domain& dom, 
   return c;
 }
 
+/// The contact point of a pair contact c of particle i: on the line of centres, at the lever arm
+/// r_i - delta/2 from x_i (beyond x_i + r_i n across a gap, where delta < 0).
+template <class T> Vec3<T> contact_point(const Vec3<T>& x_i, const Contact<T>& c) {
+  return x_i + (c.r_i - T(0.5) * c.overlap) * c.n;
+}
+
 namespace detail {
 
 /// What pair k adds to its particles: the force on i (j receives -from_image_vector(F)) and, for

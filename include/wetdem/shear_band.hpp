@@ -154,12 +154,10 @@ LiquidSnapshot<T> liquid_snapshot(const CylindricalGrid<T>& grid, const Particle
     if (!WillettCapillary<T>::bonded(b) || p.motion[i] != Motion::free ||
         p.motion[j] != Motion::free)
       continue;
-    // Contact point: on the line of centres, r_i - delta/2 from i (delta < 0 across a gap).
     const Vec3<T> d = dom.image_position(pairs.image[k], p.x[j]) - p.x[i];
-    const T dist = d.norm();
-    const T arm = p.r[i] - T(0.5) * (p.r[i] + p.r[j] - dist);
-    const Vec3<T> at = dist > T(0) ? Vec3<T>(p.x[i] + (arm / dist) * d) : p.x[i];
-    const RZ<T> c = cylindrical(at);
+    const Contact<T> contact =
+        pair_contact<false>(p, dom, i, j, pairs.image[k], d, d.squaredNorm(), T(0));
+    const RZ<T> c = cylindrical(contact_point(p.x[i], contact));
     s.bridge_node.push_back(grid.node_of(c.r, c.z));
     s.bridge_volume.push_back(b.volume);
   }

@@ -187,8 +187,7 @@ private:
     if (params_.dt >= limit) {
       std::ostringstream range;
       range.precision(6);
-      range << "< " << limit
-            << " s, the stability limit of velocity Verlet for the stiffest "
+      range << "< " << limit << " s, the stability limit of velocity Verlet for the stiffest "
             << "contact (the two lightest particles); aim for limit / 10 or less";
       detail::invalid("dt", params_.dt, range.str().c_str());
     }
