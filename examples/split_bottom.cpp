@@ -113,6 +113,16 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
       ->group(mat)
       ->check(CLI::Range(0.0, 89.999))
       ->capture_default_str();
+  app.add_option("--separation-radius", c.separation_radius,
+                 "r in S* = S sqrt(r / V_b): effective (r_eff) or mean (r_p)")
+      ->group(mat)
+      ->check(CLI::IsMember({"effective", "mean"}))
+      ->capture_default_str();
+  app.add_option("--taper", c.taper,
+                 "fraction of S_c over which the bridge force falls to 0 (0: cut at S_c) [-]")
+      ->group(mat)
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   auto liq = "Liquid";
   app.add_option("--film-volume", c.film_volume, "V_f0, initial film per particle [m^3]")
       ->group(liq)
@@ -125,6 +135,16 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
   app.add_option("--initial", c.initial, "initial condition: A (films) or B (bridges)")
       ->group(liq)
       ->check(CLI::IsMember({"A", "B"}))
+      ->capture_default_str();
+  app.add_option("--rupture-share", c.rupture_share,
+                 "bridges that share a ruptured bridge's liquid: wet or all bonded contacts")
+      ->group(liq)
+      ->check(CLI::IsMember({"wet", "all"}))
+      ->capture_default_str();
+  app.add_option("--rule-order", c.rule_order,
+                 "events of a step: simultaneous or sequential (the authors' order)")
+      ->group(liq)
+      ->check(CLI::IsMember({"simultaneous", "sequential"}))
       ->capture_default_str();
   auto run = "Run control";
   app.add_option("--steps-per-collision", c.steps_per_collision, "dt = t_c(mean pair) / this [-]")

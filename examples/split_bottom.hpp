@@ -34,9 +34,16 @@ struct Config {
   double wall_friction = 0.5; // the paper is silent; the bottom must be able to drag the bed
   bool rough_bottom = true;   // a layer of glued spheres on the bottom, rotating outside R_s
   double surface_tension = 0.01, contact_angle_deg = 20;
+  // Open choices of the model (docs/model.md): r in S* ("effective" r_eff or "mean" r_p), the
+  // fraction of S_c over which the bridge force tapers to zero (0: cut at S_c)
+  std::string separation_radius = "effective";
+  double taper = 0;
   // Liquid (Sec. II C-D)
   double film_volume = 50e-12, beta = 0.03;
   std::string initial = "A";
+  // which bridges share a ruptured bridge's liquid ("wet" bridges or "all" bonded contacts) and
+  // how a step's events are applied ("simultaneous" or "sequential", the authors' order)
+  std::string rupture_share = "wet", rule_order = "simultaneous";
   // Run control
   double steps_per_collision = 50, skin = 0.2e-3;
   double relax_ratio = 1e-3, max_pour_time = 2.0;
@@ -54,6 +61,20 @@ struct Config {
   double cg_width = 1.0, cg_spacing = 2.0, alpha = 0.4;
   bool quick = false;
 };
+
+/// The cell scaled down to a few hundred particles (40 degree wedge, 6 mm fill), turning at
+/// 1 rev/s so that it shears within a short run: the scene of the tests and of
+/// bench/wedge_accuracy.cpp.
+inline Config small_wedge() {
+  Config c;
+  c.outer_radius = 0.045;
+  c.inner_radius = 0.012;
+  c.split_radius = 0.032;
+  c.angle_deg = 40;
+  c.fill_height = 0.006;
+  c.rotation = 1.0;
+  return c;
+}
 
 inline double mean_pair_mass(const Config& c) {
   const double m = c.density * 4.0 / 3.0 * pi<double> * std::pow(c.mean_radius, 3);
@@ -84,6 +105,9 @@ inline Wet make_model(const Config& c, double friction) {
   w.surface_tension = c.surface_tension;
   w.contact_angle = c.contact_angle_deg * pi<double> / 180;
   w.mean_radius = c.mean_radius;
+  w.separation_radius =
+      c.separation_radius == "mean" ? SeparationRadius::mean : SeparationRadius::effective;
+  w.taper = c.taper;
   return Wet(LinearViscoelastic<>(n), Cap(w),
              SlidingFriction<>(SlidingFriction<>::for_normal(friction, c.stiffness, c.damping)));
 }
@@ -91,6 +115,8 @@ inline Wet make_model(const Config& c, double friction) {
 inline LiquidMigration<> make_liquid(const Config& c) {
   LiquidMigration<>::Params l;
   l.max_volume = LiquidMigration<>::max_volume_for(c.beta, c.mean_radius);
+  l.share = c.rupture_share == "all" ? RuptureShare::all_contacts : RuptureShare::wet_bridges;
+  l.order = c.rule_order == "sequential" ? RuleOrder::sequential : RuleOrder::simultaneous;
   return LiquidMigration<>(l);
 }
 

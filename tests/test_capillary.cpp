@@ -102,6 +102,46 @@ TEST_CASE("Willett force and rupture distance match eqs. 1-3", "[capillary]") {
   }
 }
 
+TEST_CASE("a tapered bridge force falls linearly to zero over the last part of S_c",
+          "[capillary]") {
+  const double taper = 0.1, V = 20 * kNl, ri = 0.8e-3, rj = 1.1e-3;
+  auto params = wet_params(0.0);
+  params.taper = taper;
+  const WillettCapillary<> law(params);
+  const double Sc = ref_rupture(V), reff = ref_reff(ri, rj);
+  // Below (1 - taper) S_c eq. 1 unchanged; above it eq. 1 times (S_c - S) / (taper S_c).
+  for (double frac : {0.0, 0.5, 0.899, 0.91, 0.95, 0.999, 1.0}) {
+    const double S = frac * Sc;
+    const double ramp = S <= (1 - taper) * Sc ? 1.0 : (Sc - S) / (taper * Sc);
+    INFO("S/S_c = " << frac);
+    CHECK_THAT(law.force(S, V, reff),
+               WithinAbs(ref_force_reff(S, V, reff) * ramp, 1e-13 * ramp + 1e-20));
+  }
+  // Continuous where the taper starts.
+  const double start = (1 - taper) * Sc;
+  CHECK_THAT(law.force(start * (1 + 1e-9), V, reff), WithinRel(law.force(start, V, reff), 1e-7));
+
+  // The contact loop applies the same taper to a bridged pair pulled into the taper region.
+  using Model = ContactModel<LinearViscoelastic<>, WillettCapillary<>>;
+  const Model model(LinearViscoelastic<>(), law);
+  const V3 u = V3(0.3, -1.0, 0.2).normalized();
+  const double S = 0.96 * Sc;
+  Particles<> p;
+  p.add(V3::Zero(), ri, 2000.0);
+  p.add((ri + rj + S) * u, rj, 2000.0);
+  NeighborList<Model> nl(1e-3);
+  const Box<> open;
+  nl.rebuild(p, open);
+  REQUIRE(nl.pairs().size() == 1);
+  law.set_volume(Model::state_of<WillettCapillary<>>(nl.pairs().state[0]), V, ri, rj, false);
+  p.reset_forces(V3::Zero());
+  ContactEvents<double> ev;
+  evaluate_pairs(model, p, nl.pairs(), open, 1e-5, ev);
+  const double expected = ref_force_reff(S, V, reff) * (Sc - S) / (taper * Sc);
+  CHECK_THAT(p.f[0].dot(u), WithinRel(expected, 1e-9));
+  CHECK(ev.size() == 0);
+}
+
 TEST_CASE("the contact loop applies eq. 1 on a bridged pair and 2 pi r sigma cos(theta) in "
           "overlap",
           "[capillary]") {

@@ -88,6 +88,7 @@ WETDEM_REJECTS("formation_volume", "-9.9999999999999998e-13",
                WillettCapillary<>(capillary([](auto& p) { p.formation_volume = -1e-12; })))
 WETDEM_REJECTS("mean_radius", "0",
                WillettCapillary<>(capillary([](auto& p) { p.mean_radius = 0; })))
+WETDEM_REJECTS("taper", "1.5", WillettCapillary<>(capillary([](auto& p) { p.taper = 1.5; })))
 WETDEM_REJECTS("bridge volume", "-1", {
   WillettCapillary<>::state_type s;
   WillettCapillary<>().set_volume(s, -1.0, 1e-3, 1e-3, false);

@@ -10,7 +10,14 @@
 ///
 /// A bridge of volume 0 is a dry contact: it counts as a contact, carries no force and ends as soon
 /// as the surfaces part (S_c(0) = 0).
+///
+/// At S_c the force drops from f_c(S_c) to zero in one step (the paper). Params::taper > 0 instead
+/// lets it fall linearly to zero over the last fraction `taper` of S_c,
+///   f = f_c(S) (S_c - S) / (taper S_c)   for (1 - taper) S_c < S <= S_c,
+/// which makes the work of pulling a bridge apart converge faster as dt shrinks (docs/accuracy.md)
+/// at the price of a slightly weaker bridge near rupture.
 
+#include <algorithm>
 #include <cmath>
 
 #include "contact.hpp"
@@ -50,6 +57,9 @@ public:
     SeparationRadius separation_radius = SeparationRadius::effective;
     T mean_radius = T(1.1e-3); ///< r_p [m], used with SeparationRadius::mean
     WallBridgeRadius wall_radius = WallBridgeRadius::particle;
+    /// Fraction of S_c over which the force tapers linearly to zero before rupture; 0 (the paper)
+    /// cuts it at S_c. 0 <= taper <= 1.
+    T taper = T(0);
   };
 
   WillettCapillary() : WillettCapillary(Params{}) {}
@@ -58,6 +68,7 @@ public:
     detail::require_in("contact_angle", p.contact_angle, T(0), pi<T> / T(2), "0 <= theta < pi/2");
     detail::require_non_negative("formation_volume", p.formation_volume);
     detail::require_positive("mean_radius", p.mean_radius);
+    detail::require_in("taper", p.taper, T(0), std::nextafter(T(1), T(2)), "0 <= taper <= 1");
     cos_theta_ = std::cos(p.contact_angle);
     rupture_factor_ = T(1) + p.contact_angle / T(2);
   }
@@ -81,7 +92,16 @@ public:
     const T r = p_.separation_radius == SeparationRadius::effective ? r_eff : p_.mean_radius;
     const T s = std::max(gap, T(0)) * std::sqrt(r / volume);
     return T(2) * pi<T> * r_eff * p_.surface_tension * cos_theta_ /
-           (T(1) + T(1.05) * s + T(2.5) * s * s);
+           (T(1) + T(1.05) * s + T(2.5) * s * s) * taper_factor(gap, rupture_distance(volume));
+  }
+
+  /// The taper's factor at gap S of a bridge rupturing at S_c: 1 below (1 - taper) S_c, falling
+  /// linearly to 0 at S_c; always 1 with taper = 0.
+  T taper_factor(T gap, T rupture) const {
+    const T start = (T(1) - p_.taper) * rupture;
+    if (!(p_.taper > T(0)) || gap <= start)
+      return T(1);
+    return std::max(T(0), (rupture - gap) / (p_.taper * rupture));
   }
 
   /// Sets the bridge of a contact to volume V [m^3] (>= 0), e.g. from a migration policy.
@@ -118,7 +138,7 @@ public:
       return;
     }
     const T sn = gap * s.scale;
-    f.normal -= s.f_max / (T(1) + sn * (T(1.05) + T(2.5) * sn));
+    f.normal -= s.f_max / (T(1) + sn * (T(1.05) + T(2.5) * sn)) * taper_factor(gap, s.rupture);
   }
 
 private:
