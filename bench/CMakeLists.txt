@@ -24,3 +24,17 @@ add_executable(wetdem_accuracy_map accuracy_map.cpp)
 target_link_libraries(wetdem_accuracy_map PRIVATE wetdem::wetdem wetdem_warnings)
 target_compile_options(wetdem_accuracy_map PRIVATE
   $<$<AND:$<CXX_COMPILER_ID:GNU,Clang,AppleClang>,$<NOT:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>>>:-O2>)
+
+# The macroscopic row of the accuracy map: the small split-bottom wedge's mean bridge volume for
+# each time step and open model choice against a converged t_c/400 run; CSV on stdout. Minutes.
+add_executable(wetdem_wedge_accuracy wedge_accuracy.cpp)
+target_link_libraries(wetdem_wedge_accuracy PRIVATE wetdem::wetdem wetdem_warnings)
+target_compile_options(wetdem_wedge_accuracy PRIVATE
+  $<$<AND:$<CXX_COMPILER_ID:GNU,Clang,AppleClang>,$<NOT:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>>>:-O2>)
+
+# The side-by-side comparison with LAMMPS (bench/compare/run): writes the settled dry bed as a
+# LAMMPS data file and input script and times the same steps in wetdem.
+add_executable(wetdem_compare_bed compare/compare_bed.cpp)
+target_link_libraries(wetdem_compare_bed PRIVATE wetdem::wetdem wetdem_warnings)
+target_compile_options(wetdem_compare_bed PRIVATE
+  $<$<AND:$<CXX_COMPILER_ID:GNU,Clang,AppleClang>,$<NOT:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>>>:-O2>)

@@ -8,10 +8,14 @@
 //   duration       contact time against t_c = pi / sqrt(k/m_eff - (gamma/2m_eff)^2), same phases
 //   energy_drift   largest |E(t) - E(0)| / E(0) of an undamped frictionless bed over 0.2 s
 //   rupture        (gap at rupture - S_c) / S_c of a separating bridged pair, mean over phases
+//   rupture_work   work done against a bridge from parting to rupture against the integral of
+//                  eq. 1 over [0, S_c], force cut at S_c; rupture_work_taper: the same with
+//                  WillettCapillary::Params::taper = 0.05 (and its own integral)
 // cost: wall seconds per simulated second of a settled bed of 2,000 wet frictional spheres with
 // liquid migration in a periodic box (one thread), for the same dt, scalar and skin.
 // Plot with scripts/plot_accuracy.py.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -152,6 +156,68 @@ template <class T> double rupture_error(double dt) {
   return err;
 }
 
+/// The work of eq. 1 from touch to rupture, integral_0^S_c f(S) dS for a pair of mean spheres,
+/// by composite Simpson's rule on the formula written out here (with the optional taper: f falls
+/// linearly to 0 over the last fraction `taper` of S_c).
+double exact_rupture_work(double volume, double taper) {
+  const double theta = 20.0 * pi<double> / 180.0, sigma = 0.01, reff = rp;
+  const double sc = (1 + theta / 2) * std::cbrt(volume);
+  auto f = [&](double S) {
+    const double s = S * std::sqrt(reff / volume);
+    const double ramp = taper > 0 && S > (1 - taper) * sc ? (sc - S) / (taper * sc) : 1.0;
+    return 2 * pi<double> * reff * sigma * std::cos(theta) / (1 + 1.05 * s + 2.5 * s * s) * ramp;
+  };
+  // Split where the taper starts (the ramp has a kink there); 2 x 20000 intervals.
+  auto simpson = [&](double a, double b) {
+    const int n = 20000;
+    const double h = (b - a) / n;
+    double sum = f(a) + f(b);
+    for (int k = 1; k < n; ++k)
+      sum += (k % 2 ? 4 : 2) * f(a + k * h);
+    return sum * h / 3;
+  };
+  const double knee = (1 - taper) * sc;
+  return simpson(0, knee) + (taper > 0 ? simpson(knee, sc) : 0.0);
+}
+
+/// Work done against a 20 nl bridge by two kinematic mean spheres pulled apart at 0.05 m/s, from
+/// the moment the surfaces part to rupture, against exact_rupture_work: mean |relative error|
+/// over 8 phases of the rupture within a step. The force cut at S_c leaves up to one step of
+/// f(S_c) unaccounted (first order in dt); a taper removes that jump.
+template <class T> double rupture_work_error(double dt, double taper) {
+  const double volume = 20e-12, v = 0.025;
+  typename WillettCapillary<T>::Params cp;
+  cp.formation_volume = T(volume);
+  cp.taper = T(taper);
+  // The bridge law alone, so that the force read back is the capillary force, in overlap too.
+  using Bridge = ContactModel<WillettCapillary<T>>;
+  const Bridge model{WillettCapillary<T>(cp)};
+  const double exact = exact_rupture_work(volume, taper);
+  double err = 0;
+  const int phases = 8;
+  for (int ph = 0; ph < phases; ++ph) {
+    Simulation<Bridge> sim(model, {T(dt), T(1e-4), Vec3<T>::Zero()});
+    auto& p = sim.particles();
+    p.add({T(0), T(0), T(0)}, T(rp), T(rho), Motion::kinematic, {T(-v), T(0), T(0)});
+    const double start = 2 * rp - 1e-6 - 2 * v * dt * (1.0 - double(ph) / phases);
+    p.add({T(start), T(0), T(0)}, T(rp), T(rho), Motion::kinematic, {T(v), T(0), T(0)});
+    // Velocity Verlet applies the force found at gap S_n over the travel from half a step before
+    // to half a step after, [S_n - v dt, S_n + v dt] (both spheres move at v): the work is a
+    // midpoint sum, its cells clipped at S = 0.
+    double work = 0;
+    bool ruptured = false;
+    for (int s = 0; s < 100000 && !ruptured; ++s) {
+      sim.step();
+      for (const auto& e : sim.pair_events())
+        ruptured = ruptured || e.kind == EventKind::ruptured;
+      const double gap = double((p.x[1] - p.x[0]).norm()) - 2 * rp;
+      work += double(-p.f[1][0]) * std::clamp(gap + v * dt, 0.0, 2 * v * dt);
+    }
+    err += std::abs(work - exact) / exact / phases;
+  }
+  return err;
+}
+
 /// The cost scene: 2,000 spheres settled on a floor in a periodic box (prepared once, in double,
 /// with damping and drag), with their films.
 struct SettledBed {
@@ -241,19 +307,35 @@ template <class T> void time_step_sweep(const char* scalar) {
     row("dt", v, scalar, "duration", col.duration, c);
     row("dt", v, scalar, "energy_drift", energy_drift<T>(dt), c);
     row("dt", v, scalar, "rupture", rupture_error<T>(dt), c);
+    row("dt", v, scalar, "rupture_work", rupture_work_error<T>(dt, 0.0), c);
+    row("dt", v, scalar, "rupture_work_taper", rupture_work_error<T>(dt, 0.05), c);
   }
 }
 
 } // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  // --work: only the rupture-work rows, without the cost (a quick look at the taper).
+  if (argc > 1 && std::string(argv[1]) == "--work") {
+    for (int n : {10, 20, 50, 100, 200})
+      std::printf("t_c/%d cut %.3e taper %.3e\n", n,
+                  rupture_work_error<double>(collision_time() / n, 0.0),
+                  rupture_work_error<double>(collision_time() / n, 0.05));
+    return 0;
+  }
   std::printf("choice,value,scalar,metric,error,cost_s_per_sim_s\n");
   time_step_sweep<double>("double");
   time_step_sweep<float>("float");
   // Skin: results do not depend on it (the list is rebuilt before any pair can be missed), only
   // the cost does; the error column is 0 by construction (checked in the tests).
   const double dt = collision_time() / 50;
-  for (double s : {0.02, 0.05, 0.1, 0.2, 0.4})
-    row("skin", std::to_string(s) + " r_p", "double", "none", 0.0, cost<double>(dt, s * rp));
+  for (double s : {0.02, 0.05, 0.1, 0.2, 0.4}) {
+    char v[32];
+    std::snprintf(v, sizeof v, "%g r_p", s);
+    row("skin", v, "double", "none", 0.0, cost<double>(dt, s * rp));
+  }
+  // What the taper changes in the model itself: the work to rupture of a 20 nl bridge.
+  row("taper", "0.05", "double", "work_change",
+      exact_rupture_work(20e-12, 0.05) / exact_rupture_work(20e-12, 0.0) - 1, 0.0);
   return 0;
 }
