@@ -9,6 +9,10 @@
 //                                   items = particles; a fixed number of steps per repetition
 //   BM_Step/<composition>_threads:2 the same with Simulation::Params::threads = 2 (rates from
 //                                   wall-clock time)
+//   BM_Step/wet_friction_shuffled   the wet step with particles stored in a random order
+//   BM_Step/wet_friction_shuffled_sorted
+//                                   the same order, sorted into cell order by the simulation at
+//                                   every list rebuild (Simulation::Params::sort_every = 1)
 //   BM_Step/dry_friction_handwritten
 //                                   the dry frictional step written out by hand (plain arrays,
 //                                   own contact law, floor and integrator; the library's
@@ -33,6 +37,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <ctime>
+#include <random>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -212,11 +217,10 @@ void step_counters(benchmark::State& state, double cpu, const std::vector<Vec3<T
   per_item_ns(state, "ns_per_contact", cpu, double(pair_contacts + floor_contacts));
 }
 
-/// Loads the bed into `sim`; with a migration policy, puts the films of initial condition A on
-/// it (every particle V_f0 = 50 nl, bridges formed on the touching pairs in a seeded random order
-/// from the films, eq. 4); floor bridges then form from the films on the first step.
-template <class Sim> void load_scene(Sim& sim, const Bed& bed) {
-  load_bed(sim, bed);
+/// With a migration policy, puts the films of initial condition A on the loaded bed (every particle
+/// V_f0 = 50 nl, bridges formed on the touching pairs in a seeded random order from the films, eq.
+/// 4); floor bridges then form from the films on the first step.
+template <class Sim> void load_liquid(Sim& sim) {
   if constexpr (!std::is_same_v<typename std::decay_t<decltype(sim.liquid())>, wetdem::NoLiquid>) {
     sim.detect();
     wetdem::wet_films_then_bridges(sim.model(), sim.particles(), sim.neighbors().pairs(),
@@ -225,29 +229,62 @@ template <class Sim> void load_scene(Sim& sim, const Bed& bed) {
   }
 }
 
-template <class Sim> Sim make_bed_sim(const Bed& bed, int threads);
-template <> BedSim<Dry> make_bed_sim(const Bed& bed, int threads) {
-  return BedSim<Dry>(make_model<Dry>(), {time_step(), skin, gravity, threads}, bed.box());
+/// Storage order of the particles during a step benchmark.
+enum class Layout {
+  as_built,       ///< the bed's own order (its lattice, layer by layer: already local)
+  shuffled,       ///< a random permutation (what a long run without sorting drifts towards)
+  shuffled_sorted ///< the same permutation, then Simulation::Params::sort_every = 1
+};
+
+template <class Sim> Sim make_bed_sim(const Bed& bed, int threads, int sort_every);
+template <> BedSim<Dry> make_bed_sim(const Bed& bed, int threads, int sort_every) {
+  return BedSim<Dry>(make_model<Dry>(), {time_step(), skin, gravity, threads, sort_every},
+                     bed.box());
 }
-template <> BedSim<DryFriction> make_bed_sim(const Bed& bed, int threads) {
-  return BedSim<DryFriction>(make_model<DryFriction>(), {time_step(), skin, gravity, threads},
-                             bed.box());
+template <> BedSim<DryFriction> make_bed_sim(const Bed& bed, int threads, int sort_every) {
+  return BedSim<DryFriction>(make_model<DryFriction>(),
+                             {time_step(), skin, gravity, threads, sort_every}, bed.box());
 }
 template <>
-BedSim<WetFriction, wetdem::LiquidMigration<T>> make_bed_sim(const Bed& bed, int threads) {
+BedSim<WetFriction, wetdem::LiquidMigration<T>> make_bed_sim(const Bed& bed, int threads,
+                                                             int sort_every) {
   return BedSim<WetFriction, wetdem::LiquidMigration<T>>(
-      migrating_wet_model(), {time_step(), skin, gravity, threads}, bed.box(), table_migration());
+      migrating_wet_model(), {time_step(), skin, gravity, threads, sort_every}, bed.box(),
+      table_migration());
+}
+
+/// Positions indexed by particle id (storage order may change during a run).
+std::vector<Vec3<T>> positions_by_id(const Particles<T>& p) {
+  std::vector<Vec3<T>> x(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k)
+    x[p.id[k]] = p.x[k];
+  return x;
+}
+
+/// A random permutation of n slots (fixed seed).
+std::vector<wetdem::Index> shuffled_order(std::size_t n) {
+  std::vector<wetdem::Index> order(n);
+  for (std::size_t k = 0; k < n; ++k)
+    order[k] = wetdem::Index(k);
+  std::mt19937_64 rng(5);
+  for (std::size_t k = n; k > 1; --k)
+    std::swap(order[k - 1], order[rng() % k]);
+  return order;
 }
 
 /// One step of the bed per iteration. With threads > 1 the rates use wall-clock time (the
 /// benchmark is registered with UseRealTime), since the calling thread's CPU time would miss the
 /// other threads' work.
-template <class Sim> void BM_Step(benchmark::State& state, int threads) {
+template <class Sim>
+void BM_Step(benchmark::State& state, int threads, Layout layout = Layout::as_built) {
   const Bed& bed = settled_bed();
-  Sim sim = make_bed_sim<Sim>(bed, threads);
-  load_scene(sim, bed);
+  Sim sim = make_bed_sim<Sim>(bed, threads, layout == Layout::shuffled_sorted ? 1 : 0);
+  load_bed(sim, bed);
+  if (layout != Layout::as_built)
+    sim.reorder(shuffled_order(bed.size()));
+  load_liquid(sim);
   sim.run(warmup_steps);
-  const std::vector<Vec3<T>> start = sim.particles().x;
+  const std::vector<Vec3<T>> start = positions_by_id(sim.particles());
   const std::size_t rebuilds = sim.neighbors().rebuilds();
   const std::size_t pair_contacts =
       touching_pairs(sim.particles(), sim.neighbors().pairs(), sim.domain());
@@ -263,8 +300,9 @@ template <class Sim> void BM_Step(benchmark::State& state, int threads) {
   const double cpu = threads > 1 ? wall : thread_cpu_seconds() - t0;
   state.counters["threads"] = double(threads);
 
-  step_counters(state, cpu, start, sim.particles().x, sim.domain(), sim.neighbors().pairs().size(),
-                pair_contacts, floor_contacts, sim.neighbors().rebuilds() - rebuilds);
+  step_counters(state, cpu, start, positions_by_id(sim.particles()), sim.domain(),
+                sim.neighbors().pairs().size(), pair_contacts, floor_contacts,
+                sim.neighbors().rebuilds() - rebuilds);
   using Model = typename Sim::model_type;
   if constexpr (Model::can_bond)
     state.counters["bridges"] = double(bonded_pairs<Model>(sim.neighbors().pairs()));
@@ -299,7 +337,8 @@ void BM_Migration(benchmark::State& state) {
   using Sim = BedSim<WetFriction, TimedMigration>;
   Sim sim(migrating_wet_model(), {time_step(), skin, gravity}, bed.box(),
           TimedMigration(table_migration()));
-  load_scene(sim, bed);
+  load_bed(sim, bed);
+  load_liquid(sim);
   sim.run(warmup_steps);
   sim.liquid().seconds = 0;
   sim.liquid().calls = 0;
@@ -620,7 +659,7 @@ const HandCheck& hand_check() {
     HandCheck c;
     c.steps = 200;
     const Bed& bed = settled_bed();
-    auto sim = make_bed_sim<BedSim<DryFriction>>(bed, 1);
+    auto sim = make_bed_sim<BedSim<DryFriction>>(bed, 1, 0);
     load_bed(sim, bed);
     hand::DryFrictionBed hw(bed);
     sim.run(std::uint64_t(c.steps));
@@ -739,9 +778,9 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("BM_KernelFloor/gather_scatter", BM_KernelFloor)
       ->Unit(benchmark::kMicrosecond);
   using WetSim = BedSim<WetFriction, wetdem::LiquidMigration<T>>;
-  auto step = [](const char* name, auto fn, int threads) {
-    auto* b =
-        benchmark::RegisterBenchmark(name, [fn, threads](benchmark::State& s) { fn(s, threads); });
+  auto step = [](const char* name, auto fn, int threads, Layout layout = Layout::as_built) {
+    auto* b = benchmark::RegisterBenchmark(
+        name, [fn, threads, layout](benchmark::State& s) { fn(s, threads, layout); });
     b->Unit(benchmark::kMillisecond)->Iterations(step_iterations);
     if (threads > 1)
       b->UseRealTime();
@@ -752,6 +791,8 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMillisecond)
       ->Iterations(step_iterations);
   step("BM_Step/wet_friction", BM_Step<WetSim>, 1);
+  step("BM_Step/wet_friction_shuffled", BM_Step<WetSim>, 1, Layout::shuffled);
+  step("BM_Step/wet_friction_shuffled_sorted", BM_Step<WetSim>, 1, Layout::shuffled_sorted);
   step("BM_Step/dry_threads:2", BM_Step<BedSim<Dry>>, 2);
   step("BM_Step/dry_friction_threads:2", BM_Step<BedSim<DryFriction>>, 2);
   step("BM_Step/wet_friction_threads:2", BM_Step<WetSim>, 2);

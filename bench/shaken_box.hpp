@@ -60,7 +60,8 @@ struct Config {
   T contact_angle_deg = 20;
   /// Time step [s]; 0 means t_c / 50 of a pair of mean particles (1.36e-5 s with Table I).
   T dt = 0;
-  T skin = 3e-4; ///< neighbour-list skin [m]
+  T skin = 3e-4;      ///< neighbour-list skin [m]
+  int sort_every = 0; ///< Simulation::Params::sort_every (storage sorted every n-th rebuild)
   T gravity = 9.81;
 
   // Box: lx = ly = cells_xy FCC cells of the pouring lattice.
@@ -257,8 +258,9 @@ struct Tally {
 class ShakenBox {
 public:
   explicit ShakenBox(const Config& c, const Bed& bed)
-      : c_(c), sim_(make_model(c), {table_dt(c), c.skin, Vec3<T>(0, 0, -c.gravity)}, bed.box(),
-                    make_liquid(c)) {
+      : c_(c),
+        sim_(make_model(c), {table_dt(c), c.skin, Vec3<T>(0, 0, -c.gravity), 1, c.sort_every},
+             bed.box(), make_liquid(c)) {
     for (std::size_t k = 0; k < bed.size(); ++k)
       sim_.particles().add(bed.x[k], bed.r[k], c.density, wetdem::Motion::free, bed.v[k], bed.w[k]);
     sim_.walls().add(Wall(Vec3<T>::Zero(), Vec3<T>(0, 0, 1)));

@@ -234,6 +234,12 @@ TEST_CASE("shaken box: liquid state and positions do not depend on the particle 
   }
   shuffled.finish(t2);
 
+  // The same run with storage sorted into cell order at every list rebuild.
+  Config cs = c;
+  cs.sort_every = 1;
+  ShakenBox sorted(cs, bed);
+  Tally t3 = run_checked(sorted, 2 * half);
+
   INFO((order == wetdem::RuleOrder::simultaneous ? "simultaneous" : "sequential")
        << ": " << t1.events() << " events, " << t1.wet_ruptures << " wet ruptures");
   if (report())
@@ -264,6 +270,20 @@ TEST_CASE("shaken box: liquid state and positions do not depend on the particle 
   CHECK(film_diff == 0);
   CHECK(a.pairs == b.pairs);
   CHECK(a.walls == b.walls);
+
+  // Sorting did move particles in storage (ids no longer in storage order).
+  std::size_t moved = 0;
+  for (std::size_t k = 0; k < bed.size(); ++k)
+    moved += sorted.sim().particles().id[k] != k;
+  CHECK(moved > bed.size() / 2);
+  const Snapshot s = snapshot(sorted);
+  CHECK(t3.formed == t1.formed);
+  CHECK(t3.ruptured == t1.ruptured);
+  CHECK(s.x == a.x);
+  CHECK(s.v == a.v);
+  CHECK(s.film == a.film);
+  CHECK(s.pairs == a.pairs);
+  CHECK(s.walls == a.walls);
 }
 
 TEST_CASE("initial condition B spreads the liquid evenly over the pairs within S_c(V_b0)",

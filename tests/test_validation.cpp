@@ -115,6 +115,8 @@ WETDEM_REJECTS("total_liquid", "0", {
 // Driver and detection
 WETDEM_REJECTS("dt", "0", Simulation<Dry>(Dry(), driver([](auto& p) { p.dt = 0; })))
 WETDEM_REJECTS("threads", "0", Simulation<Dry>(Dry(), driver([](auto& p) { p.threads = 0; })))
+WETDEM_REJECTS("sort_every", "-1",
+               Simulation<Dry>(Dry(), driver([](auto& p) { p.sort_every = -1; })))
 WETDEM_REJECTS("gravity", "inf",
                Simulation<Dry>(Dry(), driver([](auto& p) { p.gravity[2] = inf_; })))
 WETDEM_REJECTS("skin", "0", NeighborList<Dry>(0.0))

@@ -205,6 +205,9 @@ public:
       a = where[a];
     for (auto& b : list_.j)
       b = where[b];
+    if (order_.size() == where.size())
+      for (auto& a : order_)
+        a = where[a];
     incidence_valid_ = false;
     std::vector<Vec3<T>> ref(reference_.size());
     for (std::size_t k = 0; k < order.size() && k < ref.size(); ++k)

@@ -55,6 +55,10 @@ public:
     /// Threads (OpenMP) for the pair forces, the integrator and the force reset. Results are
     /// bitwise the same for any count; without OpenMP it is ignored.
     int threads = 1;
+    /// Sorts particle storage into the cell order of the contact search at every `sort_every`-th
+    /// list rebuild (0: never), so that neighbours sit close in memory. Results do not change
+    /// (docs/api.md, Sec. 11), but storage indices do: address particles by id across steps.
+    int sort_every = 0;
   };
 
   Simulation(const Model& model, const Params& params, const Domain& domain = Domain(),
@@ -64,6 +68,8 @@ public:
     detail::require_positive("dt", params.dt);
     if (params.threads < 1)
       detail::invalid("threads", params.threads, ">= 1");
+    if (params.sort_every < 0)
+      detail::invalid("sort_every", params.sort_every, ">= 0 (0: never sort)");
     for (int d = 0; d < 3; ++d)
       detail::require_finite("gravity", params.gravity[d]);
     if constexpr (!std::is_same_v<Liquid, NoLiquid>) {
@@ -169,11 +175,14 @@ public:
       walls_.rebuild(particles_, neighbors_.order(), reach);
     }
     liquid_.resize(particles_.size());
+    if (params_.sort_every > 0 && neighbors_.rebuilds() % std::size_t(params_.sort_every) == 0)
+      reorder(neighbors_.order());
   }
 
   /// Reorders particle storage (slot k takes old slot order[k]), carrying contact history and
   /// liquid along. Results do not change: contact order depends on ids and positions only.
-  void reorder(const std::vector<Index>& order) {
+  /// (By value: the order may be the neighbour list's own, which the permutation rewrites.)
+  void reorder(std::vector<Index> order) {
     particles_.permute(order);
     neighbors_.permute(order);
     walls_.permute(order);
