@@ -24,6 +24,8 @@
 //   BM_KernelFloor/gather_scatter   the dry kernel's loads and force stores with a trivial force
 //                                   in place of the law: the memory floor of the kernel
 //   BM_StateBytes                   no timing: bytes of per-contact history of each composition
+//   BM_Machine/peak_flops           the machine's double-precision peak with the library's flags
+//   BM_Machine/triad/<n>            STREAM triad bandwidth, n = 8k doubles (cache), 8M (DRAM)
 //
 // Compositions: dry = LinearViscoelastic; dry_friction = + SlidingFriction (no liquid);
 // wet_friction = LinearViscoelastic + WillettCapillary + SlidingFriction. The wet kernel has a
@@ -173,6 +175,45 @@ void BM_KernelFloor(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * std::int64_t(touching));
   state.counters["pairs"] = double(list.size());
   per_item_ns(state, "ns_per_contact", cpu, double(touching));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The machine's roofs (docs/performance.md, roofline)
+// ---------------------------------------------------------------------------------------------
+
+/// Peak double-precision arithmetic with the library's flags (no -march: SSE2, no FMA): 32
+/// independent multiply-add chains, so that latency never waits. items = flops (2 per update).
+void BM_Machine_peak_flops(benchmark::State& state) {
+  constexpr int chains = 32;
+  double acc[chains];
+  for (int k = 0; k < chains; ++k)
+    acc[k] = 1.0 + 1e-3 * k;
+  const double m = 0.999999, c = 1e-7;
+  const long rounds = 1 << 16;
+  for (auto _ : state) {
+    for (long r = 0; r < rounds; ++r)
+      for (int k = 0; k < chains; ++k)
+        acc[k] = acc[k] * m + c;
+    benchmark::DoNotOptimize(acc);
+  }
+  state.SetItemsProcessed(state.iterations() * rounds * chains * 2);
+}
+
+/// STREAM triad a = b + s c over three arrays of n doubles; bytes counted as STREAM does (3 x 8
+/// per element: two loads, one store). n = 8k (all in L1/L2) and n = 8M (in DRAM).
+void BM_Machine_triad(benchmark::State& state) {
+  const std::size_t n = std::size_t(state.range(0));
+  std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
+  const double s = 0.5;
+  for (auto _ : state) {
+    double* pa = a.data();
+    const double *pb = b.data(), *pc = c.data();
+    for (std::size_t k = 0; k < n; ++k)
+      pa[k] = pb[k] + s * pc[k];
+    benchmark::DoNotOptimize(a.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(state.iterations() * std::int64_t(n) * 24);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -801,6 +842,12 @@ int main(int argc, char** argv) {
       ->Iterations(step_iterations)
       ->UseManualTime();
   benchmark::RegisterBenchmark("BM_StateBytes", BM_StateBytes);
+  benchmark::RegisterBenchmark("BM_Machine/peak_flops", BM_Machine_peak_flops)
+      ->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("BM_Machine/triad", BM_Machine_triad)
+      ->Arg(8 << 10)
+      ->Arg(8 << 20)
+      ->Unit(benchmark::kMicrosecond);
 
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
