@@ -100,6 +100,16 @@ std::size_t check_against_brute_force(Particles<>& p, const Box<>& dom, double s
   CHECK(bad_images == 0);
   CHECK(bad_orientation == 0);
   CHECK(expected.size() > 0);
+  // A threaded cell search gives the same list, in the same order.
+  for (int threads : {2, 3}) {
+    Particles<> q = p;
+    NeighborList<Model> threaded(skin);
+    threaded.rebuild(q, dom, threads);
+    INFO("threads " << threads);
+    CHECK(threaded.pairs().i == list.i);
+    CHECK(threaded.pairs().j == list.j);
+    CHECK(threaded.pairs().image == list.image);
+  }
   return through_image;
 }
 

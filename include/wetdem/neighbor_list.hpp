@@ -162,19 +162,23 @@ public:
     return moved;
   }
 
-  /// Wraps periodic positions, bins particles and rebuilds the list, carrying history over.
-  void rebuild(Particles<T>& p, const Domain& dom) {
+  /// Wraps periodic positions, bins particles and rebuilds the list, carrying history over. The
+  /// cell search runs on `threads` threads (OpenMP), each over a contiguous run of cells; their
+  /// pairs are joined in cell order, so the list is the same for any thread count.
+  void rebuild(Particles<T>& p, const Domain& dom, int threads = 1) {
     if constexpr (detail::rotating_domain<Domain>::value)
       dom.wrap(p, turned_);
     else
       dom.wrap(p);
     const T cutoff = T(2) * p.max_radius() + reach_ + skin_;
     if constexpr (detail::ghost_domain<Domain>::value) {
-      find_ghost_candidates(p, dom, cutoff);
+      find_ghost_candidates(p, dom, cutoff, threads);
     } else {
       grid_.build(p.x, p.id, cutoff, dom);
       order_ = grid_.order();
-      find_candidates(p, dom);
+      search_cells(threads, [&](std::size_t c, std::size_t nc, ImageCode code, auto& out) {
+        pair_cells(p, dom, c, nc, code, out);
+      });
     }
     assign_carrying(p, dom, candidates_);
     turned_.clear();
@@ -196,7 +200,9 @@ public:
     return last_turned_;
   }
 
-  /// Follows a storage permutation of the particles (slot k now holds old slot order[k]).
+  /// Follows a storage permutation of the particles (slot k now holds old slot order[k]): the
+  /// pairs' indices, the positions of the last rebuild, the traversal order and the last wrap's
+  /// turns. History and images stay with their pairs.
   void permute(const std::vector<Index>& order) {
     std::vector<Index> where(order.size());
     for (std::size_t k = 0; k < order.size(); ++k)
@@ -208,6 +214,12 @@ public:
     if (order_.size() == where.size())
       for (auto& a : order_)
         a = where[a];
+    if (last_turned_.size() == order.size()) {
+      std::vector<std::int8_t> turned(order.size());
+      for (std::size_t k = 0; k < order.size(); ++k)
+        turned[k] = last_turned_[order[k]];
+      last_turned_.swap(turned);
+    }
     incidence_valid_ = false;
     std::vector<Vec3<T>> ref(reference_.size());
     for (std::size_t k = 0; k < order.size() && k < ref.size(); ++k)
@@ -325,20 +337,57 @@ private:
     return none_;
   }
 
-  void find_candidates(const Particles<T>& p, const Domain& dom) {
-    candidates_.clear();
+  /// Fills candidates_ by calling pair_fn(cell, neighbour cell, image code, out) for every cell
+  /// and its forward half-stencil, in cell order. With several threads each takes a contiguous
+  /// run of cells holding about the same number of particles, into a list of its own; the lists
+  /// are joined in thread order, which is cell order.
+  template <class PairFn> void search_cells(int threads, PairFn pair_fn) {
     const auto& dims = grid_.dims();
-    for (int cz = 0; cz < dims[2]; ++cz)
-      for (int cy = 0; cy < dims[1]; ++cy)
-        for (int cx = 0; cx < dims[0]; ++cx)
-          scan_cell(p, dom, cx, cy, cz);
+    const std::size_t cells = std::size_t(dims[0]) * std::size_t(dims[1]) * std::size_t(dims[2]);
+    auto scan = [&](std::size_t c0, std::size_t c1, std::vector<PairCandidate>& out) {
+      for (std::size_t c = c0; c < c1; ++c) {
+        const int cx = int(c % std::size_t(dims[0]));
+        const int cy = int(c / std::size_t(dims[0]) % std::size_t(dims[1]));
+        const int cz = int(c / (std::size_t(dims[0]) * std::size_t(dims[1])));
+        for_stencil(cx, cy, cz, [&](std::size_t a, std::size_t b, ImageCode code) {
+          pair_fn(a, b, code, out);
+        });
+      }
+    };
+    candidates_.clear();
+    const int nt = detail::usable_threads(threads);
+    if (nt == 1) {
+      scan(0, cells, candidates_);
+      return;
+    }
+    parts_.resize(std::size_t(nt));
+#ifdef _OPENMP
+#pragma omp parallel num_threads(nt)
+#endif
+    {
+      const int t = detail::thread_index();
+      auto& out = parts_[std::size_t(t)];
+      out.clear();
+      scan(first_cell(cells, t, nt), first_cell(cells, t + 1, nt), out);
+    }
+    for (const auto& part : parts_)
+      candidates_.insert(candidates_.end(), part.begin(), part.end());
   }
 
-  /// Pairs of cell (cx, cy, cz) with itself and with the 13 cells of its forward half-stencil.
-  void scan_cell(const Particles<T>& p, const Domain& dom, int cx, int cy, int cz) {
-    for_stencil(cx, cy, cz, [&](std::size_t c, std::size_t nc, ImageCode code) {
-      pair_cells(p, dom, c, nc, code);
-    });
+  /// The first cell of thread t's share: where the binned particles before it reach t/nt of all.
+  std::size_t first_cell(std::size_t cells, int t, int nt) const {
+    if (t >= nt)
+      return cells;
+    const std::size_t target = detail::share(grid_.order().size(), t, nt).begin;
+    std::size_t lo = 0, hi = cells;
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (grid_.begin(mid) < target)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    return lo;
   }
 
   /// Calls fn(cell, neighbour cell, image code) for a cell and its forward half-stencil, wrapping
@@ -371,7 +420,7 @@ private:
   }
 
   void pair_cells(const Particles<T>& p, const Domain& dom, std::size_t c, std::size_t nc,
-                  ImageCode code) {
+                  ImageCode code, std::vector<PairCandidate>& out) const {
     const auto& ord = grid_.order();
     for (std::size_t u = grid_.begin(c); u < grid_.end(c); ++u) {
       const Index a = ord[u];
@@ -380,7 +429,7 @@ private:
         const Index b = ord[q];
         const T reach = p.r[a] + p.r[b] + reach_ + skin_;
         if ((dom.image_position(code, p.x[b]) - p.x[a]).squaredNorm() < reach * reach)
-          candidates_.push_back({a, b, code});
+          out.push_back({a, b, code});
       }
     }
   }
@@ -389,7 +438,7 @@ private:
   /// of a face are binned together in an open grid; a pair of a real particle and an image is a
   /// pair across the seam. Each such pair shows up from both sides and is kept from the side of
   /// its lower id.
-  void find_ghost_candidates(const Particles<T>& p, const Domain& dom, T cutoff) {
+  void find_ghost_candidates(const Particles<T>& p, const Domain& dom, T cutoff, int threads) {
     ext_x_.clear();
     ext_key_.clear();
     ext_src_.clear();
@@ -423,17 +472,13 @@ private:
     for (Index e : grid_.order())
       if (ext_code_[e] == Domain::identity)
         order_.push_back(ext_src_[e]);
-    candidates_.clear();
-    const auto& dims = grid_.dims();
-    for (int cz = 0; cz < dims[2]; ++cz)
-      for (int cy = 0; cy < dims[1]; ++cy)
-        for (int cx = 0; cx < dims[0]; ++cx)
-          for_stencil(cx, cy, cz, [&](std::size_t c, std::size_t nc, ImageCode) {
-            pair_ghost_cells(p, c, nc);
-          });
+    search_cells(threads, [&](std::size_t c, std::size_t nc, ImageCode, auto& out) {
+      pair_ghost_cells(p, c, nc, out);
+    });
   }
 
-  void pair_ghost_cells(const Particles<T>& p, std::size_t c, std::size_t nc) {
+  void pair_ghost_cells(const Particles<T>& p, std::size_t c, std::size_t nc,
+                        std::vector<PairCandidate>& out) const {
     const auto& ord = grid_.order();
     for (std::size_t u = grid_.begin(c); u < grid_.end(c); ++u) {
       const Index e = ord[u];
@@ -449,11 +494,11 @@ private:
         if ((ext_x_[f] - ext_x_[e]).squaredNorm() >= reach * reach)
           continue;
         if (real_e && real_f)
-          candidates_.push_back({a, b, Domain::identity});
+          out.push_back({a, b, Domain::identity});
         else if (real_e && p.id[a] < p.id[b])
-          candidates_.push_back({a, b, ext_code_[f]});
+          out.push_back({a, b, ext_code_[f]});
         else if (real_f && p.id[b] < p.id[a])
-          candidates_.push_back({b, a, ext_code_[e]});
+          out.push_back({b, a, ext_code_[e]});
       }
     }
   }
@@ -470,6 +515,7 @@ private:
   list_type list_, old_;
   detail::CellGrid<T> grid_;
   std::vector<PairCandidate> candidates_;
+  std::vector<std::vector<PairCandidate>> parts_; // per-thread candidates of a threaded search
   std::vector<Vec3<T>> reference_;
   std::vector<std::size_t> head_, next_;
   std::vector<char> matched_;

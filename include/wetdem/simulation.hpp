@@ -52,8 +52,8 @@ public:
     T dt = T(1e-5);                                  ///< time step [s]
     T skin = T(2e-4);                                ///< neighbour-list skin [m]
     Vec3<T> gravity = Vec3<T>(T(0), T(0), T(-9.81)); ///< [m/s^2]
-    /// Threads (OpenMP) for the pair forces, the integrator and the force reset. Results are
-    /// bitwise the same for any count; without OpenMP it is ignored.
+    /// Threads (OpenMP) for the pair forces, the cell search, the integrator and the force
+    /// reset. Results are bitwise the same for any count; without OpenMP it is ignored.
     int threads = 1;
     /// Sorts particle storage into the cell order of the contact search at every `sort_every`-th
     /// list rebuild (0: never), so that neighbours sit close in memory. Results do not change
@@ -163,7 +163,7 @@ public:
 
   /// Rebuilds the contact lists now (e.g. before setting up initial liquid on them).
   void detect() {
-    neighbors_.rebuild(particles_, domain_);
+    neighbors_.rebuild(particles_, domain_, params_.threads);
     const T reach = params_.skin + model_.reach();
     if constexpr (detail::rotating_domain<Domain>::value) {
       const auto& turned = neighbors_.turned();
