@@ -26,7 +26,7 @@ target_compile_options(wetdem_accuracy_map PRIVATE
   $<$<AND:$<CXX_COMPILER_ID:GNU,Clang,AppleClang>,$<NOT:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>>>:-O2>)
 
 # The macroscopic row of the accuracy map: the small split-bottom wedge's mean bridge volume for
-# each time step and open model choice against a converged t_c/400 run; CSV on stdout. Minutes.
+# each time step and open model choice against a t_c/400 run; CSV on stdout. Minutes.
 add_executable(wetdem_wedge_accuracy wedge_accuracy.cpp)
 target_link_libraries(wetdem_wedge_accuracy PRIVATE wetdem::wetdem wetdem_warnings)
 target_compile_options(wetdem_wedge_accuracy PRIVATE

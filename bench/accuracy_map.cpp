@@ -180,7 +180,8 @@ double exact_rupture_work(double volume, double taper) {
   return simpson(0, knee) + (taper > 0 ? simpson(knee, sc) : 0.0);
 }
 
-/// Work done against a 20 nl bridge by two kinematic mean spheres pulled apart at 0.05 m/s, from
+/// Work done against a 20 nl bridge by two kinematic mean spheres pulled apart at a relative
+/// speed of 0.05 m/s (0.025 m/s each), from
 /// the moment the surfaces part to rupture, against exact_rupture_work: mean |relative error|
 /// over 8 phases of the rupture within a step. The force cut at S_c leaves up to one step of
 /// f(S_c) unaccounted (first order in dt); a taper removes that jump.
@@ -199,7 +200,9 @@ template <class T> double rupture_work_error(double dt, double taper) {
     Simulation<Bridge> sim(model, {T(dt), T(1e-4), Vec3<T>::Zero()});
     auto& p = sim.particles();
     p.add({T(0), T(0), T(0)}, T(rp), T(rho), Motion::kinematic, {T(-v), T(0), T(0)});
-    const double start = 2 * rp - 1e-6 - 2 * v * dt * (1.0 - double(ph) / phases);
+    // Overlapping by more than half a step's travel, so that the first force (found before the
+    // first step, never summed below) acts wholly in overlap, where the work is not counted.
+    const double start = 2 * rp - 1e-6 - v * dt - 2 * v * dt * (1.0 - double(ph) / phases);
     p.add({T(start), T(0), T(0)}, T(rp), T(rho), Motion::kinematic, {T(v), T(0), T(0)});
     // Velocity Verlet applies the force found at gap S_n over the travel from half a step before
     // to half a step after, [S_n - v dt, S_n + v dt] (both spheres move at v): the work is a

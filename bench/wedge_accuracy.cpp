@@ -1,5 +1,6 @@
 // The macroscopic row of the accuracy-cost map (docs/accuracy.md): how the time step and the
-// open model choices change what the split-bottom wedge predicts, against a converged run.
+// open model choices change what the split-bottom wedge predicts, against a run at the finest
+// time step.
 //
 // Scene: split_bottom::small_wedge() (about 400 free spheres), poured for 0.25 s, wetted by
 // initial condition A (50 nl films), sheared at 1 rev/s for 0.5 s. Quantity: the mean bridge

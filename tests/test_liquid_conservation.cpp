@@ -277,6 +277,8 @@ TEST_CASE("shaken box: liquid state and positions do not depend on the particle 
     moved += sorted.sim().particles().id[k] != k;
   CHECK(moved > bed.size() / 2);
   const Snapshot s = snapshot(sorted);
+  CHECK(!t3.violated());
+  CHECK(t3.wet_ruptures == t1.wet_ruptures);
   CHECK(t3.formed == t1.formed);
   CHECK(t3.ruptured == t1.ruptured);
   CHECK(s.x == a.x);

@@ -13,8 +13,8 @@
 //
 // Parameter mapping, in.granular (LAMMPS GRANULAR, pair_style granular: the same model):
 //   normal     hooke k_n = 120 N/m, eta_n = 5e-3 kg/s with `damping velocity` (f = k delta -
-//              eta v_n, as LinearViscoelastic), `limit_damping` (no attraction, as
-//              LinearViscoelastic's default);
+//              eta v_n, as LinearViscoelastic); without `limit_damping`, since the benchmark
+//              model, like LAMMPS, lets the dashpot pull a separating pair (allow_attraction);
 //   tangential linear_history k_t = 2/7 k_n, x_gamma_t = 2/7 (eta_t = 2/7 eta_n), mu = 0.01
 //              (SlidingFriction::for_normal);
 //   floor      fix wall/gran with the same coefficients on the plane z = 0;
@@ -69,8 +69,7 @@ struct Style {
 Style granular_style() {
   char coeff[256];
   std::snprintf(coeff, sizeof coeff,
-                "hooke %.17g %.17g tangential linear_history %.17g %.17g %.17g damping velocity "
-                "limit_damping",
+                "hooke %.17g %.17g tangential linear_history %.17g %.17g %.17g damping velocity",
                 double(stiffness), double(damping), 2.0 / 7.0 * stiffness, 2.0 / 7.0,
                 double(friction));
   return {std::string("pair_style granular\npair_coeff * * ") + coeff,
@@ -109,7 +108,7 @@ void write_input(const std::string& path, const Style& style, long steps) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: wetdem_compare_bed OUTDIR [STEPS]\n");
+    std::fprintf(stderr, "usage: wetdem_compare_bed OUTDIR [STEPS] [REPEATS]\n");
     return 2;
   }
   const std::string dir = argv[1];
@@ -121,10 +120,15 @@ int main(int argc, char** argv) {
   write_input(dir + "/in.hooke_history", hooke_history_style(), steps);
 
   std::vector<double> times;
-  Sim sim(make_model<DryFriction>(), {time_step(), skin, gravity}, bed.box());
+  auto fresh = [&] {
+    Sim s(make_model<DryFriction>(), {time_step(), skin, gravity}, bed.box());
+    load_bed(s, bed);
+    return s;
+  };
+  Sim sim = fresh();
   for (int r = 0; r < repeats; ++r) {
-    sim = Sim(make_model<DryFriction>(), {time_step(), skin, gravity}, bed.box());
-    load_bed(sim, bed);
+    if (r > 0)
+      sim = fresh();
     const auto t0 = std::chrono::steady_clock::now();
     sim.run(std::uint64_t(steps));
     times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -21,6 +21,7 @@
 
 #include "coarse_graining.hpp"
 #include "detail/validate.hpp"
+#include "pair_forces.hpp"
 
 namespace wetdem {
 

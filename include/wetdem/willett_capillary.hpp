@@ -91,17 +91,20 @@ public:
       return T(0);
     const T r = p_.separation_radius == SeparationRadius::effective ? r_eff : p_.mean_radius;
     const T s = std::max(gap, T(0)) * std::sqrt(r / volume);
-    return T(2) * pi<T> * r_eff * p_.surface_tension * cos_theta_ /
-           (T(1) + T(1.05) * s + T(2.5) * s * s) * taper_factor(gap, rupture_distance(volume));
+    const T f = T(2) * pi<T> * r_eff * p_.surface_tension * cos_theta_ /
+                (T(1) + T(1.05) * s + T(2.5) * s * s);
+    return p_.taper > T(0) ? f * taper_factor(gap, rupture_distance(volume)) : f;
   }
 
   /// The taper's factor at gap S of a bridge rupturing at S_c: 1 below (1 - taper) S_c, falling
-  /// linearly to 0 at S_c; always 1 with taper = 0.
+  /// linearly to 0 at S_c and staying 0 beyond; always 1 with taper = 0. (Beyond S_c a bridge no
+  /// longer exists, so the contact loop never asks; force() without a taper still returns eq. 1
+  /// there.)
   T taper_factor(T gap, T rupture) const {
     const T start = (T(1) - p_.taper) * rupture;
     if (!(p_.taper > T(0)) || gap <= start)
       return T(1);
-    return std::max(T(0), (rupture - gap) / (p_.taper * rupture));
+    return std::clamp((rupture - gap) / (p_.taper * rupture), T(0), T(1));
   }
 
   /// Sets the bridge of a contact to volume V [m^3] (>= 0), e.g. from a migration policy.
