@@ -62,6 +62,7 @@ struct Config {
   T dt = 0;
   T skin = 3e-4;      ///< neighbour-list skin [m]
   int sort_every = 0; ///< Simulation::Params::sort_every (storage sorted every n-th rebuild)
+  int threads = 1;    ///< Simulation::Params::threads
   T gravity = 9.81;
 
   // Box: lx = ly = cells_xy FCC cells of the pouring lattice.
@@ -258,9 +259,9 @@ struct Tally {
 class ShakenBox {
 public:
   explicit ShakenBox(const Config& c, const Bed& bed)
-      : c_(c),
-        sim_(make_model(c), {table_dt(c), c.skin, Vec3<T>(0, 0, -c.gravity), 1, c.sort_every},
-             bed.box(), make_liquid(c)) {
+      : c_(c), sim_(make_model(c),
+                    {table_dt(c), c.skin, Vec3<T>(0, 0, -c.gravity), c.threads, c.sort_every},
+                    bed.box(), make_liquid(c)) {
     for (std::size_t k = 0; k < bed.size(); ++k)
       sim_.particles().add(bed.x[k], bed.r[k], c.density, wetdem::Motion::free, bed.v[k], bed.w[k]);
     sim_.walls().add(Wall(Vec3<T>::Zero(), Vec3<T>(0, 0, 1)));

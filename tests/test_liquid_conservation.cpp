@@ -234,11 +234,17 @@ TEST_CASE("shaken box: liquid state and positions do not depend on the particle 
   }
   shuffled.finish(t2);
 
-  // The same run with storage sorted into cell order at every list rebuild.
+  // The same run with storage sorted into cell order at every list rebuild, and at every third
+  // rebuild with two threads.
   Config cs = c;
   cs.sort_every = 1;
   ShakenBox sorted(cs, bed);
   Tally t3 = run_checked(sorted, 2 * half);
+  Config ct = c;
+  ct.sort_every = 3;
+  ct.threads = 2;
+  ShakenBox threaded(ct, bed);
+  Tally t4 = run_checked(threaded, 2 * half);
 
   INFO((order == wetdem::RuleOrder::simultaneous ? "simultaneous" : "sequential")
        << ": " << t1.events() << " events, " << t1.wet_ruptures << " wet ruptures");
@@ -286,6 +292,15 @@ TEST_CASE("shaken box: liquid state and positions do not depend on the particle 
   CHECK(s.film == a.film);
   CHECK(s.pairs == a.pairs);
   CHECK(s.walls == a.walls);
+  const Snapshot th = snapshot(threaded);
+  CHECK(!t4.violated());
+  CHECK(t4.formed == t1.formed);
+  CHECK(t4.ruptured == t1.ruptured);
+  CHECK(th.x == a.x);
+  CHECK(th.v == a.v);
+  CHECK(th.film == a.film);
+  CHECK(th.pairs == a.pairs);
+  CHECK(th.walls == a.walls);
 }
 
 TEST_CASE("initial condition B spreads the liquid evenly over the pairs within S_c(V_b0)",
