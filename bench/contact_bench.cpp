@@ -277,21 +277,15 @@ enum class Layout {
   shuffled_sorted ///< the same permutation, then Simulation::Params::sort_every = 1
 };
 
-template <class Sim> Sim make_bed_sim(const Bed& bed, int threads, int sort_every);
-template <> BedSim<Dry> make_bed_sim(const Bed& bed, int threads, int sort_every) {
-  return BedSim<Dry>(make_model<Dry>(), {time_step(), skin, gravity, threads, sort_every},
-                     bed.box());
-}
-template <> BedSim<DryFriction> make_bed_sim(const Bed& bed, int threads, int sort_every) {
-  return BedSim<DryFriction>(make_model<DryFriction>(),
-                             {time_step(), skin, gravity, threads, sort_every}, bed.box());
-}
-template <>
-BedSim<WetFriction, wetdem::LiquidMigration<T>> make_bed_sim(const Bed& bed, int threads,
-                                                             int sort_every) {
-  return BedSim<WetFriction, wetdem::LiquidMigration<T>>(
-      migrating_wet_model(), {time_step(), skin, gravity, threads, sort_every}, bed.box(),
-      table_migration());
+/// The step benchmarks' simulation of composition Sim::model_type (the wet one with liquid
+/// migration, its bridges filled from films).
+template <class Sim> Sim make_bed_sim(const Bed& bed, int threads, int sort_every) {
+  using Model = typename Sim::model_type;
+  const typename Sim::Params params{time_step(), skin, gravity, threads, sort_every};
+  if constexpr (Model::can_bond)
+    return Sim(migrating_wet_model(), params, bed.box(), table_migration());
+  else
+    return Sim(make_model<Model>(), params, bed.box());
 }
 
 /// Positions indexed by particle id (storage order may change during a run).
