@@ -134,29 +134,67 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p,
   }
 }
 
-/// Scratch of the threaded kernel: each pair's contribution, and one event list per thread.
-/// Keep one per scene and pass it every step (it only grows).
+/// Scratch of the threaded kernel: each pair's contribution (force on i; torques on i and j at
+/// 2k and 2k + 1, the slots PairIncidence's entries name), and one event list per thread. Keep
+/// one per scene and pass it every step (it only grows).
 template <class T, class Sink> struct PairForceBuffers {
-  std::vector<Vec3<T>> force, torque_i, torque_j;
-  std::vector<char> live;
+  std::vector<Vec3<T>> force, torque;
   std::vector<Sink> sinks;
 
   void resize(std::size_t pairs, int threads, bool torques) {
     force.resize(pairs);
-    live.resize(pairs);
-    if (torques) {
-      torque_i.resize(pairs);
-      torque_j.resize(pairs);
-    }
+    if (torques)
+      torque.resize(2 * pairs);
     sinks.resize(std::size_t(threads));
   }
 };
 
+namespace detail {
+
+/// Phase two of the threaded kernel for particle a: its pairs' contributions in list order. In a
+/// translating domain the partner's share is the force negated (a sign, no branch); a rotating
+/// one turns it back from the image frame.
+template <class Model, class T, class Domain, class State, class Sink>
+WETDEM_INLINE void sum_pairs_of(Particles<T>& p, std::size_t a, const PairIncidence& inc,
+                                const PairList<State>& list, const Domain& dom,
+                                const PairForceBuffers<T, Sink>& b) {
+  Vec3<T> f = p.f[a], torque = p.torque[a];
+  for (std::uint32_t q = inc.start[a]; q < inc.start[a + 1]; ++q) {
+    const std::uint32_t e = inc.entry[q];
+    const std::size_t k = e >> 1;
+    if constexpr (rotating_domain<Domain>::value) {
+      if (e & 1u) {
+        f -= dom.from_image_vector(list.image[k], b.force[k]);
+        if constexpr (Model::has_tangential)
+          torque += dom.from_image_vector(list.image[k], b.torque[e]);
+      } else {
+        f += b.force[k];
+        if constexpr (Model::has_tangential)
+          torque += b.torque[e];
+      }
+    } else {
+      (void)dom;
+      (void)list;
+      const T sign = T(1) - T(2) * T(e & 1u);
+      f += sign * b.force[k];
+      if constexpr (Model::has_tangential)
+        torque += b.torque[e];
+    }
+  }
+  p.f[a] = f;
+  if constexpr (Model::has_tangential)
+    p.torque[a] = torque;
+}
+
+} // namespace detail
+
 /// The threaded kernel: `threads` threads evaluate contiguous shares of the pair list, storing
-/// each pair's contribution, then each particle sums its own pairs' contributions in list order
-/// (NeighborList::incidence). Forces, torques, contact history and the order of events are
-/// bitwise the same as those of the serial kernel, for any thread count; with one thread (or
-/// without OpenMP) it is the serial kernel.
+/// each pair's contribution (zero for a pair that adds nothing), then each particle sums its own
+/// pairs' contributions in list order (NeighborList::incidence). Forces, torques, contact history
+/// and the order of events are bitwise the same as those of the serial kernel, for any thread
+/// count; with one thread (or without OpenMP) it is the serial kernel. (A zero contribution
+/// leaves a sum unchanged bit for bit: sums start from +0 or a nonzero value and so are never -0,
+/// the one value that adding +0 would change.)
 template <class Model, class T, class Domain, class Sink>
 void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom_in, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
@@ -181,39 +219,23 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
     const int t = detail::thread_index();
     Sink& local = b.sinks[std::size_t(t)];
     local.clear();
-    Vec3<T> unused;
     const detail::Share part = detail::share(n, t, nt);
     for (std::size_t k = part.begin; k < part.end; ++k) {
-      if constexpr (Model::has_tangential)
-        b.live[k] = detail::pair_contribution(model, p, list, dom, k, dt, reach, local, b.force[k],
-                                              b.torque_i[k], b.torque_j[k]);
-      else
-        b.live[k] = detail::pair_contribution(model, p, list, dom, k, dt, reach, local, b.force[k],
-                                              unused, unused);
+      Vec3<T> F = Vec3<T>::Zero(), ti = Vec3<T>::Zero(), tj = Vec3<T>::Zero();
+      detail::pair_contribution(model, p, list, dom, k, dt, reach, local, F, ti, tj);
+      b.force[k] = F;
+      if constexpr (Model::has_tangential) {
+        b.torque[2 * k] = ti;
+        b.torque[2 * k + 1] = tj;
+      }
     }
   }
   for (const Sink& local : b.sinks)
     sink.append(local);
   const std::size_t np = p.size();
   WETDEM_PARALLEL_FOR(nt)
-  for (std::size_t a = 0; a < np; ++a) {
-    const Domain& dom = dom_in;
-    for (std::uint32_t q = inc.start[a]; q < inc.start[a + 1]; ++q) {
-      const std::size_t k = inc.entry[q] >> 1;
-      if (!b.live[k])
-        continue;
-      if ((inc.entry[q] & 1u) == 0) {
-        p.f[a] += b.force[k];
-        if constexpr (Model::has_tangential)
-          p.torque[a] += b.torque_i[k];
-      } else {
-        const ImageCode code = list.image[k];
-        p.f[a] -= dom.from_image_vector(code, b.force[k]);
-        if constexpr (Model::has_tangential)
-          p.torque[a] += dom.from_image_vector(code, b.torque_j[k]);
-      }
-    }
-  }
+  for (std::size_t a = 0; a < np; ++a)
+    detail::sum_pairs_of<Model>(p, a, inc, list, dom_in, b);
 }
 
 } // namespace wetdem
