@@ -136,9 +136,7 @@ int main(int argc, char** argv) {
   std::sort(times.begin(), times.end());
   const double s = times[times.size() / 2];
   const auto& p = sim.particles();
-  double ke = 0;
-  for (std::size_t k = 0; k < p.size(); ++k)
-    ke += 0.5 * p.m[k] * p.v[k].squaredNorm();
+  const double ke = wetdem::translational_energy(p); // LAMMPS's `compute ke` has no spin part
   std::printf("wetdem steps=%ld atoms=%zu seconds=%.4f particle_steps_per_s=%.4g contacts=%zu "
               "ke=%.6g\n",
               steps, p.size(), s, double(steps) * double(p.size()) / s,

@@ -211,7 +211,7 @@ public:
       a = where[a];
     for (auto& b : list_.j)
       b = where[b];
-    if (order_.size() == where.size())
+    if (order_.size() == order.size())
       for (auto& a : order_)
         a = where[a];
     if (last_turned_.size() == order.size()) {

@@ -101,8 +101,7 @@ public:
   /// longer exists, so the contact loop never asks; force() without a taper still returns eq. 1
   /// there.)
   T taper_factor(T gap, T rupture) const {
-    const T start = (T(1) - p_.taper) * rupture;
-    if (!(p_.taper > T(0)) || gap <= start)
+    if (!(p_.taper > T(0)) || gap <= (T(1) - p_.taper) * rupture)
       return T(1);
     return std::clamp((rupture - gap) / (p_.taper * rupture), T(0), T(1));
   }
