@@ -248,6 +248,34 @@ inline const Bed& settled_bed() {
   return bed;
 }
 
+/// The bed repeated nx by ny times across its periodic box: a settled bed nx * ny times larger
+/// (the copies meet as the periodic images did). Stored tile by tile, each in the bed's order.
+inline Bed tiled(const Bed& bed, int nx, int ny) {
+  Bed big;
+  for (int ty = 0; ty < ny; ++ty)
+    for (int tx = 0; tx < nx; ++tx)
+      for (std::size_t k = 0; k < bed.size(); ++k) {
+        big.x.push_back(bed.x[k] + Vec3<T>(T(tx) * bed.lx, T(ty) * bed.ly, T(0)));
+        big.v.push_back(bed.v[k]);
+        big.w.push_back(bed.w[k]);
+        big.r.push_back(bed.r[k]);
+      }
+  const std::size_t copies = std::size_t(nx) * std::size_t(ny);
+  big.lx = T(nx) * bed.lx;
+  big.ly = T(ny) * bed.ly;
+  big.steps = bed.steps;
+  big.pair_contacts = copies * bed.pair_contacts;
+  big.wall_contacts = copies * bed.wall_contacts;
+  return big;
+}
+
+/// The settled bed tiled 3 x 3 (90,000 spheres): particle data and pair lists far beyond the
+/// caches, for the effect of storage order.
+inline const Bed& large_bed() {
+  static const Bed bed = tiled(settled_bed(), 3, 3);
+  return bed;
+}
+
 /// Loads the bed into a fresh simulation (particles and the floor).
 template <class Sim> void load_bed(Sim& sim, const Bed& bed) {
   for (std::size_t k = 0; k < bed.size(); ++k)

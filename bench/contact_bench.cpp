@@ -2,6 +2,9 @@
 //
 //   BM_ContactKernel/<composition>  one evaluate_pairs over the whole pair list (forces reset
 //                                   first, list not rebuilt); items = touching contacts
+//   BM_ContactKernel/<dry|dry_friction>_independent/real_time/threads:2
+//                                   two threads, each evaluating its own copy (nothing shared):
+//                                   the most two threads of this machine can give; items summed
 //   BM_ContactKernel/dry_friction_handwritten
 //                                   the same with a hand-written pair loop
 //   BM_Step/<composition>           one Simulation::step of the bed with its floor (detection
@@ -13,6 +16,9 @@
 //   BM_Step/wet_friction_shuffled_sorted
 //                                   the same order, sorted into cell order by the simulation at
 //                                   every list rebuild (Simulation::Params::sort_every = 1)
+//   BM_Step/wet_friction_large, _large_shuffled, _large_shuffled_sorted
+//                                   the three storage orders on the bed tiled 3 x 3 (90,000
+//                                   spheres, beyond the caches); 100 steps per repetition
 //   BM_Step/dry_friction_handwritten
 //                                   the dry frictional step written out by hand (plain arrays,
 //                                   own contact law, floor and integrator; the library's
@@ -130,6 +136,10 @@ template <class Model> void BM_ContactKernel(benchmark::State& state) {
   const double cpu = thread_cpu_seconds() - t0;
 
   state.SetItemsProcessed(state.iterations() * std::int64_t(touching));
+  // With ->Threads(n) every thread runs its own copy and the framework sums counters over the
+  // threads: the first thread's counters stand for all (its own time per contact).
+  if (state.thread_index() != 0)
+    return;
   state.counters["pairs"] = double(list.size());
   state.counters["contacts_per_particle"] = 2.0 * double(touching) / double(p.size());
   if constexpr (Model::can_bond)
@@ -224,6 +234,8 @@ void BM_Machine_triad(benchmark::State& state) {
 /// so that every repetition, and the library and hand-written runs of the same scene, do exactly
 /// the same physics, list rebuilds included.
 constexpr benchmark::IterationCount step_iterations = 400;
+/// The same for the 90,000-sphere bed (about 15 ms per step).
+constexpr benchmark::IterationCount large_step_iterations = 100;
 /// Steps between loading the bed and the timing (lists built, bridges formed).
 constexpr int warmup_steps = 5;
 
@@ -311,8 +323,9 @@ std::vector<wetdem::Index> shuffled_order(std::size_t n) {
 /// benchmark is registered with UseRealTime), since the calling thread's CPU time would miss the
 /// other threads' work.
 template <class Sim>
-void BM_Step(benchmark::State& state, int threads, Layout layout = Layout::as_built) {
-  const Bed& bed = settled_bed();
+void BM_Step(benchmark::State& state, int threads, Layout layout = Layout::as_built,
+             bool large = false) {
+  const Bed& bed = large ? large_bed() : settled_bed();
   Sim sim = make_bed_sim<Sim>(bed, threads, layout == Layout::shuffled_sorted ? 1 : 0);
   load_bed(sim, bed);
   if (layout != Layout::as_built)
@@ -810,13 +823,25 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("BM_ContactKernel/wet_friction", BM_ContactKernel<WetFriction>)
       ->Unit(benchmark::kMicrosecond);
+  // The machine's own two-thread ceiling: each thread evaluates its own copy of the bed, nothing
+  // shared; items_per_second is the sum over both.
+  benchmark::RegisterBenchmark("BM_ContactKernel/dry_independent", BM_ContactKernel<Dry>)
+      ->Unit(benchmark::kMicrosecond)
+      ->Threads(2)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("BM_ContactKernel/dry_friction_independent",
+                               BM_ContactKernel<DryFriction>)
+      ->Unit(benchmark::kMicrosecond)
+      ->Threads(2)
+      ->UseRealTime();
   benchmark::RegisterBenchmark("BM_KernelFloor/gather_scatter", BM_KernelFloor)
       ->Unit(benchmark::kMicrosecond);
   using WetSim = BedSim<WetFriction, wetdem::LiquidMigration<T>>;
-  auto step = [](const char* name, auto fn, int threads, Layout layout = Layout::as_built) {
+  auto step = [](const char* name, auto fn, int threads, Layout layout = Layout::as_built,
+                 bool large = false) {
     auto* b = benchmark::RegisterBenchmark(
-        name, [fn, threads, layout](benchmark::State& s) { fn(s, threads, layout); });
-    b->Unit(benchmark::kMillisecond)->Iterations(step_iterations);
+        name, [fn, threads, layout, large](benchmark::State& s) { fn(s, threads, layout, large); });
+    b->Unit(benchmark::kMillisecond)->Iterations(large ? large_step_iterations : step_iterations);
     if (threads > 1)
       b->UseRealTime();
   };
@@ -828,6 +853,10 @@ int main(int argc, char** argv) {
   step("BM_Step/wet_friction", BM_Step<WetSim>, 1);
   step("BM_Step/wet_friction_shuffled", BM_Step<WetSim>, 1, Layout::shuffled);
   step("BM_Step/wet_friction_shuffled_sorted", BM_Step<WetSim>, 1, Layout::shuffled_sorted);
+  step("BM_Step/wet_friction_large", BM_Step<WetSim>, 1, Layout::as_built, true);
+  step("BM_Step/wet_friction_large_shuffled", BM_Step<WetSim>, 1, Layout::shuffled, true);
+  step("BM_Step/wet_friction_large_shuffled_sorted", BM_Step<WetSim>, 1, Layout::shuffled_sorted,
+       true);
   step("BM_Step/dry_threads:2", BM_Step<BedSim<Dry>>, 2);
   step("BM_Step/dry_friction_threads:2", BM_Step<BedSim<DryFriction>>, 2);
   step("BM_Step/wet_friction_threads:2", BM_Step<WetSim>, 2);

@@ -2,10 +2,12 @@
 // positions, velocities, spins, contact history, liquid and events. The scene is the small
 // split-bottom wedge of the example (angular periodic seam, rotating walls, glued rough bottom)
 // with films of initial condition A, so bridges form, move liquid and rupture while it shears.
+// The split of the pair list between threads is checked against its definition.
 
 #include "catch_compat.hpp"
 
 #include <cstring>
+#include <random>
 #include <vector>
 
 #include "small_wedge.hpp"
@@ -86,4 +88,43 @@ TEST_CASE("a thread count below one is rejected", "[threads]") {
   Simulation<Dry>::Params p;
   p.threads = 0;
   CHECK_THROWS_WITH(Simulation<Dry>(Dry(), p), Has("threads"));
+}
+
+TEST_CASE("the threaded kernel's split marks exactly the particles two threads share",
+          "[threads]") {
+  // A random packing's list, split for 2, 3 and 7 threads: a particle left to one thread must
+  // have every pair in that thread's share (else two threads would add to it at once), and a
+  // marked one must have pairs in two shares (else it pays for storing without need). Checked
+  // pair by pair against the bounds, not through the incidence the split itself reads.
+  using Dry = ContactModel<LinearViscoelastic<>>;
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Particles<> p;
+  for (int k = 0; k < 3000; ++k)
+    p.add(Vec3<double>(u(rng), u(rng), u(rng)) * 0.018, 0.5e-3 * (1.0 + u(rng)), 2000.0);
+  const Box<> box(Vec3<double>::Zero(), Vec3<double>(0.018, 0.018, 0.018), true, true);
+  NeighborList<Dry> list(0.2e-3);
+  list.rebuild(p, box);
+  const auto& pairs = list.pairs();
+  REQUIRE(pairs.size() > 5000);
+  for (int threads : {2, 3, 7}) {
+    const PairIncidence& inc = list.incidence(p.size());
+    inc.split(detail::even_shares(pairs.size(), threads));
+    REQUIRE(inc.split_for(threads));
+    const auto& bounds = inc.bounds();
+    std::vector<std::vector<int>> shares(p.size());
+    for (int t = 0; t < threads; ++t)
+      for (std::size_t k = bounds[std::size_t(t)]; k < bounds[std::size_t(t) + 1]; ++k)
+        for (Index a : {pairs.i[k], pairs.j[k]})
+          if (shares[a].empty() || shares[a].back() != t)
+            shares[a].push_back(t);
+    std::size_t marked = 0, wrong = 0;
+    for (std::size_t a = 0; a < p.size(); ++a) {
+      marked += inc.straddling()[a];
+      wrong += inc.straddling()[a] != (shares[a].size() > 1);
+    }
+    CHECK(wrong == 0);
+    CHECK(marked > 0);
+    CHECK(marked < p.size() / 2); // a thin slice near the share boundaries
+  }
 }

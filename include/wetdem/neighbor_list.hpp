@@ -73,6 +73,7 @@ struct PairIncidence {
   std::vector<std::uint32_t> start, entry;
 
   template <class State> void build(const PairList<State>& list, std::size_t particles) {
+    bounds_.clear();
     start.assign(particles + 1, 0);
     for (std::size_t k = 0; k < list.size(); ++k) {
       ++start[list.i[k] + 1];
@@ -87,6 +88,33 @@ struct PairIncidence {
       entry[fill[list.j[k]]++] = std::uint32_t(2 * k + 1);
     }
   }
+
+  /// Splits the list's slots into contiguous shares, one per thread (thread t takes slots
+  /// bounds[t] .. bounds[t + 1] - 1), and marks the particles whose pairs straddle two shares,
+  /// so that two threads would add to them. Kept until the next build.
+  void split(std::vector<std::size_t> bounds) const {
+    bounds_ = std::move(bounds);
+    const std::size_t np = start.size() - 1;
+    straddle_.assign(np, 0);
+    auto owner = [&](std::size_t k) {
+      std::size_t t = 0;
+      while (t + 2 < bounds_.size() && k >= bounds_[t + 1])
+        ++t;
+      return t;
+    };
+    for (std::size_t a = 0; a < np; ++a)
+      if (start[a] < start[a + 1])
+        straddle_[a] = owner(entry[start[a]] >> 1) != owner(entry[start[a + 1] - 1] >> 1);
+  }
+  /// Whether split() was called for `threads` threads since the last build.
+  bool split_for(int threads) const { return bounds_.size() == std::size_t(threads) + 1; }
+  const std::vector<std::size_t>& bounds() const { return bounds_; }
+  /// Per particle: 1 when its pairs lie in more than one share of the last split().
+  const std::vector<std::uint8_t>& straddling() const { return straddle_; }
+
+private:
+  mutable std::vector<std::size_t> bounds_;
+  mutable std::vector<std::uint8_t> straddle_;
 };
 
 template <class Model, class Domain = Box<typename Model::scalar>> class NeighborList {

@@ -104,6 +104,23 @@ WETDEM_INLINE bool pair_contribution(const Model& model, const Particles<T>& p,
   return true;
 }
 
+/// Adds pair k's contribution to particle i (force F, torque ti).
+template <class Model, class T>
+WETDEM_INLINE void add_to_i(Particles<T>& p, Index i, const Vec3<T>& F, const Vec3<T>& ti) {
+  p.f[i] += F;
+  if constexpr (Model::has_tangential)
+    p.torque[i] += ti;
+}
+
+/// Adds pair k's contribution to its partner j (-F and tj, turned back from the image frame).
+template <class Model, class T, class Domain>
+WETDEM_INLINE void add_to_j(Particles<T>& p, const Domain& dom, Index j, ImageCode code,
+                            const Vec3<T>& F, const Vec3<T>& tj) {
+  p.f[j] -= dom.from_image_vector(code, F);
+  if constexpr (Model::has_tangential)
+    p.torque[j] += dom.from_image_vector(code, tj);
+}
+
 } // namespace detail
 
 /// Evaluates `model` on every listed pair and adds the forces and torques to the particles.
@@ -123,20 +140,14 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p,
     Vec3<T> F, ti, tj;
     if (!detail::pair_contribution(model, p, list, dom, k, dt, reach, sink, F, ti, tj))
       continue;
-    const Index i = list.i[k], j = list.j[k];
-    const ImageCode code = list.image[k];
-    p.f[i] += F;
-    p.f[j] -= dom.from_image_vector(code, F);
-    if constexpr (Model::has_tangential) {
-      p.torque[i] += ti;
-      p.torque[j] += dom.from_image_vector(code, tj);
-    }
+    detail::add_to_i<Model>(p, list.i[k], F, ti);
+    detail::add_to_j<Model>(p, dom, list.j[k], list.image[k], F, tj);
   }
 }
 
-/// Scratch of the threaded kernel: each pair's contribution (force on i; torques on i and j at
-/// 2k and 2k + 1, the slots PairIncidence's entries name), and one event list per thread. Keep
-/// one per scene and pass it every step (it only grows).
+/// Scratch of the threaded kernel: the contributions of pairs with a straddling particle (force
+/// on i; torques on i and j at 2k and 2k + 1, the slots PairIncidence's entries name), and one
+/// event list per thread. Keep one per scene and pass it every step (it only grows).
 template <class T, class Sink> struct PairForceBuffers {
   std::vector<Vec3<T>> force, torque;
   std::vector<Sink> sinks;
@@ -151,7 +162,8 @@ template <class T, class Sink> struct PairForceBuffers {
 
 namespace detail {
 
-/// Phase two of the threaded kernel for particle a: its pairs' contributions in list order. In a
+/// Phase two of the threaded kernel for a straddling particle a: its pairs' contributions in
+/// list order. In a
 /// translating domain the partner's share is the force negated (a sign, no branch); a rotating
 /// one turns it back from the image frame.
 template <class Model, class T, class Domain, class State, class Sink>
@@ -188,13 +200,17 @@ WETDEM_INLINE void sum_pairs_of(Particles<T>& p, std::size_t a, const PairIncide
 
 } // namespace detail
 
-/// The threaded kernel: `threads` threads evaluate contiguous shares of the pair list, storing
-/// each pair's contribution (zero for a pair that adds nothing), then each particle sums its own
-/// pairs' contributions in list order (NeighborList::incidence). Forces, torques, contact history
-/// and the order of events are bitwise the same as those of the serial kernel, for any thread
-/// count; with one thread (or without OpenMP) it is the serial kernel. (A zero contribution
-/// leaves a sum unchanged bit for bit: sums start from +0 or a nonzero value and so are never -0,
-/// the one value that adding +0 would change.)
+/// The threaded kernel: `threads` threads evaluate contiguous shares of the pair list, equal in
+/// number of pairs (in cell order their costs even out), chosen again after every list rebuild.
+/// A particle whose pairs all lie in one share is summed directly by that share's thread, in list
+/// order. A particle whose pairs straddle two shares (PairIncidence::straddling: those near a
+/// share's boundary, a thin slice of the particles in cell order) gets its pairs' contributions
+/// stored (zero for a pair that adds nothing) and summed afterwards, again in list order
+/// (NeighborList::incidence). Every particle's sum thus runs over its pairs in list order, as in
+/// the serial kernel: forces, torques, contact history and the order of events are bitwise the
+/// same for any thread count; with one thread (or without OpenMP) it is the serial kernel. (A
+/// zero contribution leaves a sum unchanged bit for bit: sums start from +0 or a nonzero value
+/// and so are never -0, the one value that adding +0 would change.)
 template <class Model, class T, class Domain, class Sink>
 void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom_in, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
@@ -207,6 +223,9 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
   }
   const PairIncidence& inc = neighbors.incidence(p.size());
   const std::size_t n = list.size();
+  if (!inc.split_for(nt))
+    inc.split(detail::even_shares(n, nt));
+  const std::uint8_t* straddles = inc.straddling().data();
   buffers.resize(n, nt, Model::has_tangential);
   auto& b = buffers;
 #ifdef _OPENMP
@@ -219,15 +238,26 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
     const int t = detail::thread_index();
     Sink& local = b.sinks[std::size_t(t)];
     local.clear();
-    const detail::Share part = detail::share(n, t, nt);
-    for (std::size_t k = part.begin; k < part.end; ++k) {
+    const std::size_t end = inc.bounds()[std::size_t(t) + 1];
+    for (std::size_t k = inc.bounds()[std::size_t(t)]; k < end; ++k) {
       Vec3<T> F = Vec3<T>::Zero(), ti = Vec3<T>::Zero(), tj = Vec3<T>::Zero();
-      detail::pair_contribution(model, p, list, dom, k, dt, reach, local, F, ti, tj);
-      b.force[k] = F;
-      if constexpr (Model::has_tangential) {
-        b.torque[2 * k] = ti;
-        b.torque[2 * k + 1] = tj;
+      const bool adds =
+          detail::pair_contribution(model, p, list, dom, k, dt, reach, local, F, ti, tj);
+      const Index i = list.i[k], j = list.j[k];
+      const bool si = straddles[i], sj = straddles[j];
+      if (si || sj) {
+        b.force[k] = F;
+        if constexpr (Model::has_tangential) {
+          b.torque[2 * k] = ti;
+          b.torque[2 * k + 1] = tj;
+        }
       }
+      if (!adds)
+        continue;
+      if (!si)
+        detail::add_to_i<Model>(p, i, F, ti);
+      if (!sj)
+        detail::add_to_j<Model>(p, dom, j, list.image[k], F, tj);
     }
   }
   for (const Sink& local : b.sinks)
@@ -235,7 +265,8 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
   const std::size_t np = p.size();
   WETDEM_PARALLEL_FOR(nt)
   for (std::size_t a = 0; a < np; ++a)
-    detail::sum_pairs_of<Model>(p, a, inc, list, dom_in, b);
+    if (straddles[a])
+      detail::sum_pairs_of<Model>(p, a, inc, list, dom_in, b);
 }
 
 } // namespace wetdem

@@ -5,6 +5,7 @@
 /// result depends on how its iterations are split.
 
 #include <cstddef>
+#include <vector>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -46,6 +47,14 @@ struct Share {
 };
 inline Share share(std::size_t n, int t, int threads) {
   return {n * std::size_t(t) / std::size_t(threads), n * std::size_t(t + 1) / std::size_t(threads)};
+}
+
+/// Bounds of the shares of n items for `threads` threads: share t is [bounds[t], bounds[t + 1]).
+inline std::vector<std::size_t> even_shares(std::size_t n, int threads) {
+  std::vector<std::size_t> bounds(std::size_t(threads) + 1);
+  for (int t = 0; t <= threads; ++t)
+    bounds[std::size_t(t)] = n * std::size_t(t) / std::size_t(threads);
+  return bounds;
 }
 
 } // namespace wetdem::detail
