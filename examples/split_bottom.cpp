@@ -211,6 +211,12 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0))
       ->group(an)
       ->capture_default_str();
+  app.add_option("--sort-every", c.sort_every,
+                 "sort particle storage into cell order every N-th list rebuild (0: never, "
+                 "the default; faster for large cells); results do not depend on it")
+      ->check(CLI::NonNegativeNumber)
+      ->group(run)
+      ->capture_default_str();
   app.add_option("--threads", c.threads, "threads (OpenMP); results do not depend on it")
       ->check(CLI::Range(1, 256))
       ->group(run)

@@ -52,7 +52,8 @@ struct Config {
   bool resume = false; // continue from checkpoint.ckpt in the output folder
   std::string output = "split_bottom_output";
   unsigned seed = 1;
-  int threads = 1; // OpenMP threads; results are bitwise the same for any count
+  int threads = 1;    // OpenMP threads; results are bitwise the same for any count
+  int sort_every = 0; // storage sorted into cell order every n-th list rebuild (0: never)
   // Analysis (Sec. III): snapshots every analysis_interval during shear, averaged in windows of
   // analysis_window; Gaussian width and grid spacing in mean radii; the band's alpha.
   bool analysis = true;
@@ -135,6 +136,7 @@ struct Cell {
         model.get<LinearViscoelastic<>>().collision_time(mean_pair_mass(c)) / c.steps_per_collision;
     sp.skin = c.skin;
     sp.threads = c.threads;
+    sp.sort_every = c.sort_every;
     return sp;
   }
 
@@ -175,6 +177,7 @@ struct Cell {
             p.add({x, y, 0}, rp, cfg.density, moves ? Motion::kinematic : Motion::fixed);
         if (moves) {
           carried.push_back(k);
+          carried_id.push_back(p.id[k]);
           carried_radius.push_back(rho);
         }
       }
@@ -193,6 +196,8 @@ struct Cell {
   }
   void keep_on_circles() {
     auto& p = sim.particles();
+    if (p.size() != carried_size || sim.neighbors().rebuilds() != carried_rebuilds)
+      locate_carried();
     for (std::size_t q = 0; q < carried.size(); ++q) {
       auto& x = p.x[carried[q]];
       const double s = carried_radius[q] / std::hypot(x[0], x[1]);
@@ -208,8 +213,23 @@ struct Cell {
     return n;
   }
 
-  std::vector<Index> carried;
+  /// Storage indices of the carried spheres, found again from their ids whenever the list was
+  /// rebuilt (with sort_every the simulation may have reordered storage) or after a checkpoint.
+  void locate_carried() {
+    const auto& p = sim.particles();
+    std::vector<Index> slot(p.next_id(), Index(-1));
+    for (std::size_t k = 0; k < p.size(); ++k)
+      slot[p.id[k]] = Index(k);
+    for (std::size_t q = 0; q < carried.size(); ++q)
+      carried[q] = slot[carried_id[q]];
+    carried_size = p.size();
+    carried_rebuilds = sim.neighbors().rebuilds();
+  }
+
+  std::vector<Index> carried; // storage indices, valid since the last locate_carried()
+  std::vector<ParticleId> carried_id;
   std::vector<double> carried_radius;
+  std::size_t carried_size = 0, carried_rebuilds = std::size_t(-1);
 
   void place_particles() {
     const long n = particle_count(cfg) + long(sim.particles().size()); // after the glued layer
@@ -245,6 +265,9 @@ struct Cell {
   double rotation_now = 0;
 
   void step() {
+    if (!carried.empty() &&
+        (sim.particles().size() != carried_size || sim.neighbors().rebuilds() != carried_rebuilds))
+      locate_carried();
     if (!carried.empty() && rotation_now != 0)
       drive_bottom(rotation_now);
     sim.step();

@@ -2,7 +2,8 @@
 // positions, velocities, spins, contact history, liquid and events. The scene is the small
 // split-bottom wedge of the example (angular periodic seam, rotating walls, glued rough bottom)
 // with films of initial condition A, so bridges form, move liquid and rupture while it shears.
-// The split of the pair list between threads is checked against its definition.
+// Sorting storage into cell order during that run changes nothing either. The split of the pair
+// list between threads is checked against its definition.
 
 #include "catch_compat.hpp"
 
@@ -16,9 +17,10 @@ using namespace split_bottom;
 
 namespace {
 
-Config wedge_with(int threads) {
+Config wedge_with(int threads, int sort_every) {
   Config c = small_wedge();
   c.threads = threads;
+  c.sort_every = sort_every;
   return c;
 }
 
@@ -32,8 +34,10 @@ void push(std::vector<double>& out, const Vec3<double>& v) {
   out.insert(out.end(), v.data(), v.data() + 3);
 }
 
-Snapshot run(int threads) {
-  Cell cell(wedge_with(threads));
+/// The state after pour, wetting and shear, particles in id order (storage order is the id order
+/// unless the run sorts); pairs in list order, which depends on ids and positions only.
+Snapshot run(int threads, int sort_every = 0) {
+  Cell cell(wedge_with(threads, sort_every));
   Sim& sim = cell.sim;
   while (sim.time() < 0.08)
     cell.step();
@@ -48,7 +52,10 @@ Snapshot run(int threads) {
     s.events += sim.pair_events().size() + sim.wall_events().size();
   }
   const auto& p = sim.particles();
-  for (std::size_t k = 0; k < p.size(); ++k) {
+  std::vector<std::size_t> by_id(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k)
+    by_id[p.id[k]] = k;
+  for (std::size_t k : by_id) {
     push(s.values, p.x[k]);
     push(s.values, p.v[k]);
     push(s.values, p.w[k]);
@@ -80,6 +87,19 @@ TEST_CASE("results are bitwise the same for any thread count", "[threads]") {
     CHECK(many.ids == one.ids);
     CHECK(many.events == one.events);
     CHECK(bitwise_equal(many.values, one.values));
+  }
+}
+
+TEST_CASE("sorting storage during the wedge run changes nothing", "[threads]") {
+  // sort_every = 1 reorders storage at every list rebuild, through the wedge's seam turns, its
+  // wall histories and the example's carried bottom spheres (held by id): the state, compared
+  // particle by particle through the ids, must be bitwise that of the unsorted run.
+  const Snapshot plain = run(1);
+  for (int threads : {1, 2}) {
+    const Snapshot sorted = run(threads, 1);
+    CHECK(sorted.ids == plain.ids);
+    CHECK(sorted.events == plain.events);
+    CHECK(bitwise_equal(sorted.values, plain.values));
   }
 }
 
