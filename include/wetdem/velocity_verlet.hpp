@@ -29,9 +29,18 @@ template <class T = double> struct VelocityVerlet {
     for (std::size_t k = 0; k < n; ++k)
       p.x[k] += dt * p.v[k];
   }
+  /// kick(dt/2) then drift(dt), fused into one pass over the particles (the same arithmetic per
+  /// particle, so the same result, with one sweep through memory instead of two).
   static void first_half(Particles<T>& p, T dt, int threads = 1) {
-    kick(p, T(0.5) * dt, threads);
-    drift(p, dt, threads);
+    const std::size_t n = p.size();
+    const T h = T(0.5) * dt;
+    [[maybe_unused]] const int nt = detail::usable_threads(threads);
+    WETDEM_PARALLEL_FOR(nt)
+    for (std::size_t k = 0; k < n; ++k) {
+      p.v[k] += (h * p.inv_m[k]) * p.f[k];
+      p.w[k] += (h * p.inv_I[k]) * p.torque[k];
+      p.x[k] += dt * p.v[k];
+    }
   }
   static void second_half(Particles<T>& p, T dt, int threads = 1) { kick(p, T(0.5) * dt, threads); }
 };
