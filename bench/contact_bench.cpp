@@ -53,6 +53,7 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_scene.hpp"
+#include "random_order.hpp"
 
 namespace {
 
@@ -308,17 +309,6 @@ std::vector<Vec3<T>> positions_by_id(const Particles<T>& p) {
   return x;
 }
 
-/// A random permutation of n slots (fixed seed).
-std::vector<wetdem::Index> shuffled_order(std::size_t n) {
-  std::vector<wetdem::Index> order(n);
-  for (std::size_t k = 0; k < n; ++k)
-    order[k] = wetdem::Index(k);
-  std::mt19937_64 rng(5);
-  for (std::size_t k = n; k > 1; --k)
-    std::swap(order[k - 1], order[rng() % k]);
-  return order;
-}
-
 /// One step of the bed per iteration. With threads > 1 the rates use wall-clock time (the
 /// benchmark is registered with UseRealTime), since the calling thread's CPU time would miss the
 /// other threads' work.
@@ -329,7 +319,7 @@ void BM_Step(benchmark::State& state, int threads, Layout layout = Layout::as_bu
   Sim sim = make_bed_sim<Sim>(bed, threads, layout == Layout::shuffled_sorted ? 1 : 0);
   load_bed(sim, bed);
   if (layout != Layout::as_built)
-    sim.reorder(shuffled_order(bed.size()));
+    sim.reorder(wetdem_bench::random_order(bed.size(), 5));
   load_liquid(sim);
   sim.run(warmup_steps);
   const std::vector<Vec3<T>> start = positions_by_id(sim.particles());

@@ -45,17 +45,8 @@ double shear_time = 0.5;
 
 /// Mean V_b over wet pair bridges and wet bridges per free particle, now.
 std::pair<double, double> bridge_state(const Sim& sim, std::size_t free) {
-  const auto& l = sim.neighbors().pairs();
-  double sum = 0;
-  std::size_t wet = 0;
-  for (std::size_t k = 0; k < l.size(); ++k) {
-    const auto& b = Wet::state_of<Cap>(l.state[k]);
-    if (Cap::bonded(b) && b.volume > 0) {
-      sum += b.volume;
-      ++wet;
-    }
-  }
-  return {wet ? sum / double(wet) : 0.0, 2.0 * double(wet) / double(free)};
+  const split_bottom::ContactCounts c = split_bottom::count_contacts(sim);
+  return {c.wet ? c.wet_volume / double(c.wet) : 0.0, 2.0 * double(c.wet) / double(free)};
 }
 
 Result run(const Config& c) {

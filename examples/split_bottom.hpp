@@ -305,6 +305,7 @@ struct Cell {
 /// Contacts, wet contacts (bridges holding liquid) and wet contacts per particle.
 struct ContactCounts {
   std::size_t contacts = 0, wet = 0;
+  double wet_volume = 0; // liquid in the wet bridges [m^3]
   std::vector<double> wet_per_particle;
 };
 
@@ -319,6 +320,7 @@ inline ContactCounts count_contacts(const Sim& sim) {
     ++c.contacts;
     if (b.volume > 0) {
       ++c.wet;
+      c.wet_volume += b.volume;
       ++c.wet_per_particle[l.i[k]];
       ++c.wet_per_particle[l.j[k]];
     }

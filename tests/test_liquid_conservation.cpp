@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "../bench/random_order.hpp"
 #include "../bench/shaken_box.hpp"
 
 using namespace wetdem_shaken;
@@ -61,17 +62,6 @@ std::uint64_t bits(T v) {
   std::uint64_t u;
   std::memcpy(&u, &v, sizeof u);
   return u;
-}
-
-/// A random permutation (Fisher-Yates on a fixed generator).
-std::vector<Index> random_order(std::size_t n, std::uint64_t seed) {
-  std::vector<Index> order(n);
-  for (std::size_t k = 0; k < n; ++k)
-    order[k] = Index(k);
-  std::mt19937_64 rng(seed);
-  for (std::size_t k = n; k > 1; --k)
-    std::swap(order[k - 1], order[std::size_t(rng() % k)]);
-  return order;
 }
 
 /// Brute-force gaps of every pair of a bed (O(N^2), nearest periodic image in x and y).
@@ -224,11 +214,11 @@ TEST_CASE("shaken box: liquid state and positions do not depend on the particle 
   Tally t1 = run_checked(plain, 2 * half);
 
   ShakenBox shuffled(c, bed);
-  shuffled.sim().reorder(random_order(bed.size(), 11));
+  shuffled.sim().reorder(wetdem_bench::random_order(bed.size(), 11));
   Tally t2 = shuffled.begin();
   for (std::uint64_t s = 0; s < 2 * half; ++s) {
     if (s == half)
-      shuffled.sim().reorder(random_order(bed.size(), 12));
+      shuffled.sim().reorder(wetdem_bench::random_order(bed.size(), 12));
     shuffled.step(t2);
     shuffled.check(t2);
   }
@@ -282,25 +272,21 @@ TEST_CASE("shaken box: liquid state and positions do not depend on the particle 
   for (std::size_t k = 0; k < bed.size(); ++k)
     moved += sorted.sim().particles().id[k] != k;
   CHECK(moved > bed.size() / 2);
-  const Snapshot s = snapshot(sorted);
-  CHECK(!t3.violated());
-  CHECK(t3.wet_ruptures == t1.wet_ruptures);
-  CHECK(t3.formed == t1.formed);
-  CHECK(t3.ruptured == t1.ruptured);
-  CHECK(s.x == a.x);
-  CHECK(s.v == a.v);
-  CHECK(s.film == a.film);
-  CHECK(s.pairs == a.pairs);
-  CHECK(s.walls == a.walls);
-  const Snapshot th = snapshot(threaded);
-  CHECK(!t4.violated());
-  CHECK(t4.formed == t1.formed);
-  CHECK(t4.ruptured == t1.ruptured);
-  CHECK(th.x == a.x);
-  CHECK(th.v == a.v);
-  CHECK(th.film == a.film);
-  CHECK(th.pairs == a.pairs);
-  CHECK(th.walls == a.walls);
+  // The sorted and the threaded runs end as the plain run does, bit for bit.
+  auto same_as_plain = [&](const Tally& t, ShakenBox& box) {
+    const Snapshot s = snapshot(box);
+    CHECK(!t.violated());
+    CHECK(t.wet_ruptures == t1.wet_ruptures);
+    CHECK(t.formed == t1.formed);
+    CHECK(t.ruptured == t1.ruptured);
+    CHECK(s.x == a.x);
+    CHECK(s.v == a.v);
+    CHECK(s.film == a.film);
+    CHECK(s.pairs == a.pairs);
+    CHECK(s.walls == a.walls);
+  };
+  same_as_plain(t3, sorted);
+  same_as_plain(t4, threaded);
 }
 
 TEST_CASE("initial condition B spreads the liquid evenly over the pairs within S_c(V_b0)",

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "../bench/random_order.hpp"
 #include "catch_compat.hpp"
 
 using namespace wetdem;
@@ -111,14 +112,6 @@ std::size_t check_against_brute_force(Particles<>& p, const Box<>& dom, double s
     CHECK(threaded.pairs().image == list.image);
   }
   return through_image;
-}
-
-std::vector<Index> random_permutation(std::size_t n, std::mt19937_64& rng) {
-  std::vector<Index> order(n);
-  for (std::size_t k = 0; k < n; ++k)
-    order[k] = Index(k);
-  std::shuffle(order.begin(), order.end(), rng);
-  return order;
 }
 
 bool same_bits(const V3& a, const V3& b) {
@@ -229,7 +222,7 @@ TEST_CASE("pair list and forces do not depend on the storage order", "[neighbor]
     p.w[k] = 50.0 * V3(u(rng), u(rng), u(rng));
   }
   Particles<> q = p;
-  q.permute(random_permutation(q.size(), rng));
+  q.permute(wetdem_bench::random_order(q.size(), rng()));
   REQUIRE(q.id != p.id);
 
   WillettCapillary<>::Params cp;
@@ -286,7 +279,7 @@ TEST_CASE("pair list and forces do not depend on the storage order", "[neighbor]
   // Permuting a store and its list together changes nothing either.
   Particles<> p2 = p;
   NeighborList<Full> lp2 = lp;
-  const auto order = random_permutation(p2.size(), rng);
+  const auto order = wetdem_bench::random_order(p2.size(), rng());
   p2.permute(order);
   lp2.permute(order);
   CHECK(sequence(lp2, p2) == seq_p);
@@ -334,7 +327,7 @@ TEST_CASE("contact history survives rebuilds and user-supplied candidate lists",
     evaluate_pairs(model, a, la.pairs(), box, dt, none);
     if (e == 3) {
       // Storage shuffled (list follows), then a forced rebuild, and a second one.
-      const auto order = random_permutation(b.size(), rng);
+      const auto order = wetdem_bench::random_order(b.size(), rng());
       b.permute(order);
       lb.permute(order);
       lb.rebuild(b, box);
