@@ -196,8 +196,7 @@ struct Cell {
   }
   void keep_on_circles() {
     auto& p = sim.particles();
-    if (p.size() != carried_size || sim.neighbors().rebuilds() != carried_rebuilds)
-      locate_carried();
+    locate_carried();
     for (std::size_t q = 0; q < carried.size(); ++q) {
       auto& x = p.x[carried[q]];
       const double s = carried_radius[q] / std::hypot(x[0], x[1]);
@@ -213,10 +212,14 @@ struct Cell {
     return n;
   }
 
-  /// Storage indices of the carried spheres, found again from their ids whenever the list was
-  /// rebuilt (with sort_every the simulation may have reordered storage) or after a checkpoint.
+  /// Storage indices of the carried spheres, found again from their ids when the list was
+  /// rebuilt since the last look (with sort_every the simulation may have reordered storage) or
+  /// the particle count changed (a checkpoint was loaded).
   void locate_carried() {
     const auto& p = sim.particles();
+    if (carried.empty() ||
+        (p.size() == carried_size && sim.neighbors().rebuilds() == carried_rebuilds))
+      return;
     std::vector<Index> slot(p.next_id(), Index(-1));
     for (std::size_t k = 0; k < p.size(); ++k)
       slot[p.id[k]] = Index(k);
@@ -265,9 +268,7 @@ struct Cell {
   double rotation_now = 0;
 
   void step() {
-    if (!carried.empty() &&
-        (sim.particles().size() != carried_size || sim.neighbors().rebuilds() != carried_rebuilds))
-      locate_carried();
+    locate_carried();
     if (!carried.empty() && rotation_now != 0)
       drive_bottom(rotation_now);
     sim.step();

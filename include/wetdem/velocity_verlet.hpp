@@ -17,10 +17,8 @@ template <class T = double> struct VelocityVerlet {
     const std::size_t n = p.size();
     [[maybe_unused]] const int nt = detail::usable_threads(threads);
     WETDEM_PARALLEL_FOR(nt)
-    for (std::size_t k = 0; k < n; ++k) {
-      p.v[k] += (h * p.inv_m[k]) * p.f[k];
-      p.w[k] += (h * p.inv_I[k]) * p.torque[k];
-    }
+    for (std::size_t k = 0; k < n; ++k)
+      kick_one(p, k, h);
   }
   static void drift(Particles<T>& p, T dt, int threads = 1) {
     const std::size_t n = p.size();
@@ -37,12 +35,17 @@ template <class T = double> struct VelocityVerlet {
     [[maybe_unused]] const int nt = detail::usable_threads(threads);
     WETDEM_PARALLEL_FOR(nt)
     for (std::size_t k = 0; k < n; ++k) {
-      p.v[k] += (h * p.inv_m[k]) * p.f[k];
-      p.w[k] += (h * p.inv_I[k]) * p.torque[k];
+      kick_one(p, k, h);
       p.x[k] += dt * p.v[k];
     }
   }
   static void second_half(Particles<T>& p, T dt, int threads = 1) { kick(p, T(0.5) * dt, threads); }
+
+private:
+  static WETDEM_INLINE void kick_one(Particles<T>& p, std::size_t k, T h) {
+    p.v[k] += (h * p.inv_m[k]) * p.f[k];
+    p.w[k] += (h * p.inv_I[k]) * p.torque[k];
+  }
 };
 
 } // namespace wetdem
