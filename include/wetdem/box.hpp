@@ -44,6 +44,8 @@ public:
   static ImageCode inverse(ImageCode c) { return ImageCode(8 - c); }
   /// Position of image `c` of a partner at x.
   Vec3<T> image_position(ImageCode c, const Vec3<T>& x) const { return x + shift_[c]; }
+  /// The translation of image c: image_position(c, x) is x + shift(c).
+  const Vec3<T>& shift(ImageCode c) const { return shift_[c]; }
   /// A vector (velocity, angular velocity) of the partner seen through image c; translations
   /// leave vectors unchanged.
   Vec3<T> image_vector(ImageCode, const Vec3<T>& v) const { return v; }

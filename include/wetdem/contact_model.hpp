@@ -33,6 +33,7 @@
 #include <utility>
 
 #include "contact.hpp"
+#include "lanes.hpp"
 
 namespace wetdem {
 
@@ -80,6 +81,13 @@ template <class L>
 struct has_critical_dt<L, std::void_t<decltype(std::declval<const L&>().critical_time_step(
                               std::declval<typename L::scalar>()))>> : std::true_type {};
 
+template <class L, class = void> struct has_lane_normal : std::false_type {};
+template <class L>
+struct has_lane_normal<L, std::void_t<decltype(std::declval<const L&>().normal_force(
+                              std::declval<const Lanes<typename L::scalar, 4>&>(),
+                              std::declval<const Lanes<typename L::scalar, 4>&>()))>>
+    : std::true_type {};
+
 template <class First, class...> struct first_of { using type = First; };
 
 template <class L, class... Ls> struct index_of;
@@ -117,6 +125,12 @@ public:
   /// True when some law produces tangential force (torques are then applied).
   static constexpr bool has_tangential =
       ((detail::reads_normal<Laws>::value || detail::tangential<Laws>::value) || ...);
+
+  /// True when the pair kernel may evaluate four contacts at once: no law keeps history, bonds,
+  /// reaches across gaps or pushes tangentially, and every law gives its normal force through
+  /// `normal_force` on lanes (see lanes.hpp).
+  static constexpr bool lanes = stateless && !can_bond && !has_reach && !has_tangential &&
+                                (detail::has_lane_normal<Laws>::value && ...);
 
   ContactModel() = default;
   explicit ContactModel(Laws... laws) : laws_(std::move(laws)...) {}
@@ -181,6 +195,16 @@ public:
   WETDEM_INLINE void touching_only(const Contact<T>& c, state_type& s, ContactForce<T>& f,
                                    Rec& rec) const {
     each([&](const auto& law, auto& st) { law.touching(c, st, f, rec); }, s);
+  }
+
+  /// The total normal force of the laws, each given the overlap and its rate, summed in law
+  /// order from zero exactly as evaluate() accumulates ContactForce::normal (models with `lanes`).
+  template <class V> WETDEM_INLINE V normal_force(const V& overlap, const V& rate) const {
+    V normal(T(0));
+    std::apply(
+        [&](const auto&... law) { ((normal = normal + law.normal_force(overlap, rate)), ...); },
+        laws_);
+    return normal;
   }
 
   /// Whether some law holds this contact bonded (it must be evaluated, and kept listed).

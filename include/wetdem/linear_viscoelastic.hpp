@@ -10,6 +10,7 @@
 
 #include "contact.hpp"
 #include "detail/validate.hpp"
+#include "lanes.hpp"
 
 namespace wetdem {
 
@@ -77,11 +78,18 @@ public:
 
   const Params& params() const { return p_; }
 
+  /// f_n = k delta + gamma_n d(delta)/dt (Sec. II B 2), clamped at zero unless attraction is
+  /// allowed; V is T for one contact or Lanes<T, 4> for four (the pair kernel's lanes).
+  template <class V> WETDEM_INLINE V normal_force(const V& overlap, const V& rate) const {
+    V fn = p_.stiffness * overlap + p_.damping * rate;
+    if (!p_.allow_attraction)
+      fn = lane_max(fn, V(T(0)));
+    return fn;
+  }
+
   template <class Rec>
   void touching(const Contact<T>& c, state_type&, ContactForce<T>& f, Rec&) const {
-    T fn = p_.stiffness * c.overlap + p_.damping * c.vn;
-    if (!p_.allow_attraction)
-      fn = std::max(fn, T(0));
+    const T fn = normal_force(c.overlap, c.vn);
     f.normal += fn;
     f.repulsive += fn;
   }

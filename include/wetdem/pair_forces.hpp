@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "contact.hpp"
+#include "detail/pair_lanes.hpp"
 #include "detail/parallel.hpp"
 #include "neighbor_list.hpp"
 #include "particles.hpp"
@@ -123,12 +124,13 @@ WETDEM_INLINE void add_to_j(Particles<T>& p, const Domain& dom, Index j, ImageCo
 
 } // namespace detail
 
-/// Evaluates `model` on every listed pair and adds the forces and torques to the particles.
-/// Events (bridge formation and rupture) go to `sink`, tagged with the pair's slot in the list.
+namespace detail {
+
+/// The one-pair kernel: evaluate_pairs for every model.
 template <class Model, class T, class Domain, class Sink>
-void evaluate_pairs(const Model& model_in, Particles<T>& p,
-                    PairList<typename Model::state_type>& list, const Domain& dom_in, T dt,
-                    Sink& sink) {
+void evaluate_pairs_scalar(const Model& model_in, Particles<T>& p,
+                           PairList<typename Model::state_type>& list, const Domain& dom_in, T dt,
+                           Sink& sink) {
   // Local copies: the compiler can then keep parameters and image shifts in registers, since the
   // force stores below cannot alias them (with references it must assume they might, and reloads
   // them every pair: about 5 % of a step).
@@ -143,6 +145,47 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p,
     detail::add_to_i<Model>(p, list.i[k], F, ti);
     detail::add_to_j<Model>(p, dom, list.j[k], list.image[k], F, tj);
   }
+}
+
+#if WETDEM_HAS_LANES
+/// The four-pair kernel on one thread (models with ContactModel::lanes in a Box of doubles).
+template <class Model, class State>
+void evaluate_pairs_lanes(const Model& model_in, Particles<double>& p, const PairList<State>& list,
+                          const Box<double>& box) {
+  LaneStore& s = lane_scratch();
+  const std::size_t np = p.size();
+  s.resize(np);
+  s.set_shifts(box);
+  s.pack(p, 0, np);
+  lane_pairs<false>(model_in, s, list, 0, list.size(), nullptr, nullptr);
+  for (std::size_t a = 0; a < np; ++a)
+    s.unpack_force(p, a);
+}
+#endif
+
+/// Whether evaluate_pairs takes the four-pair kernel for this model, scalar and domain here.
+template <class Model, class T, class Domain> bool uses_lane_kernel() {
+  return lane_kernel_fits<Model, T, Domain>::value && cpu_has_avx();
+}
+
+} // namespace detail
+
+/// Evaluates `model` on every listed pair and adds the forces and torques to the particles.
+/// Events (bridge formation and rupture) go to `sink`, tagged with the pair's slot in the list.
+/// Models with ContactModel::lanes in a Box of doubles take the four-pair kernel where the
+/// processor runs AVX (bitwise the same results, see detail/pair_lanes.hpp).
+template <class Model, class T, class Domain, class Sink>
+void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model::state_type>& list,
+                    const Domain& dom, T dt, Sink& sink) {
+#if WETDEM_HAS_LANES
+  if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
+    if (detail::cpu_has_avx() && list.size() > 0) {
+      detail::evaluate_pairs_lanes(model, p, list, dom);
+      return;
+    }
+  }
+#endif
+  detail::evaluate_pairs_scalar(model, p, list, dom, dt, sink);
 }
 
 /// Scratch of the threaded kernel: the contributions of pairs with a straddling particle (force
@@ -198,6 +241,43 @@ WETDEM_INLINE void sum_pairs_of(Particles<T>& p, std::size_t a, const PairIncide
     p.torque[a] = torque;
 }
 
+#if WETDEM_HAS_LANES
+/// The four-pair kernel on nt threads: each packs its share of the particles, evaluates its share
+/// of the pairs (straddling particles' contributions stored), then unpacks its particles' forces
+/// and sums the stored contributions of its straddling ones, in list order as everywhere.
+template <class Model, class State, class Sink>
+void evaluate_pairs_lanes(const Model& model_in, Particles<double>& p, const PairList<State>& list,
+                          const Box<double>& box, const PairIncidence& inc,
+                          PairForceBuffers<double, Sink>& b, int nt) {
+  LaneStore& s = lane_scratch();
+  const std::size_t np = p.size();
+  s.resize(np);
+  s.set_shifts(box);
+  const std::uint8_t* straddles = inc.straddling().data();
+#ifdef _OPENMP
+#pragma omp parallel num_threads(nt)
+#endif
+  {
+    const int t = thread_index();
+    const Share mine = share(np, t, nt);
+    s.pack(p, mine.begin, mine.end);
+#ifdef _OPENMP
+#pragma omp barrier
+#endif
+    lane_pairs<true>(model_in, s, list, inc.bounds()[std::size_t(t)],
+                     inc.bounds()[std::size_t(t) + 1], straddles, b.force.data());
+#ifdef _OPENMP
+#pragma omp barrier
+#endif
+    for (std::size_t a = mine.begin; a < mine.end; ++a) {
+      s.unpack_force(p, a);
+      if (straddles[a])
+        sum_pairs_of<Model>(p, a, inc, list, box, b);
+    }
+  }
+}
+#endif
+
 } // namespace detail
 
 /// The threaded kernel: `threads` threads evaluate contiguous shares of the pair list, equal in
@@ -228,6 +308,14 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
   const std::uint8_t* straddles = inc.straddling().data();
   buffers.resize(n, nt, Model::has_tangential);
   auto& b = buffers;
+#if WETDEM_HAS_LANES
+  if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
+    if (detail::cpu_has_avx()) {
+      detail::evaluate_pairs_lanes(model_in, p, list, dom_in, inc, b, nt);
+      return;
+    }
+  }
+#endif
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nt)
 #endif
