@@ -1,7 +1,9 @@
 // The four-pair kernel (detail/pair_lanes.hpp) against the one-pair kernel: the same forces bit
 // for bit on a dense random packing in a periodic box (images, touching and separated pairs,
 // coincident centres, a pair count that leaves a partial block), with and without the clamp
-// that forbids attraction, on one and several threads. And the lane type against plain doubles.
+// that forbids attraction, on one and several threads. With friction and bridges also the same
+// torques, the same contact history and the same events in the same order, while bridges form,
+// hold across gaps and rupture, and springs slide or stick. And the lane type against doubles.
 
 #include "catch_compat.hpp"
 
@@ -39,6 +41,10 @@ Packing random_packing(unsigned seed) {
       }
   s.p.add(s.p.x[0], 0.9e-3, 2000.0, Motion::free, Vec3<double>(0.05, 0, 0), Vec3<double>::Zero());
   return s;
+}
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
 bool same_bits(const std::vector<Vec3<double>>& a, const std::vector<Vec3<double>>& b) {
@@ -79,16 +85,113 @@ std::size_t check_kernels(const Dry& model, unsigned seed) {
   return list.size() % 4;
 }
 
-bool same_bits(double a, double b) {
-  return std::memcmp(&a, &b, sizeof a) == 0;
+using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
+using Frictional = ContactModel<LinearViscoelastic<>, SlidingFriction<>>;
+
+template <class Model> Model table_model(double mu, double taper) {
+  const LinearViscoelastic<> normal;
+  SlidingFriction<>::Params fp = SlidingFriction<>::for_normal(mu, 120.0, 5e-3);
+  if constexpr (Model::can_bond) {
+    WillettCapillary<>::Params cp;
+    cp.formation_volume = 5e-12;
+    cp.taper = taper;
+    return Model(normal, WillettCapillary<>(cp), SlidingFriction<>(fp));
+  } else {
+    (void)taper;
+    return Model(normal, SlidingFriction<>(fp));
+  }
+}
+
+/// The contact history a running simulation would have: springs on touching pairs (some beyond
+/// the Coulomb cap), and for a wet model bridges on half the listed pairs, with volumes from 0.1
+/// to 20 nl so that some gaps lie beyond S_c (they rupture) and some touching pairs have none
+/// (they form one).
+template <class Model>
+void seed_history(const Model& model, const Packing& s, PairList<typename Model::state_type>& list,
+                  unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0), xi(-2e-5, 2e-5);
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    auto& st = list.state[k];
+    Model::template state_of<SlidingFriction<>>(st).spring =
+        Vec3<double>(xi(rng), xi(rng), xi(rng));
+    if constexpr (Model::can_bond)
+      if (u(rng) < 0.5)
+        model.template get<WillettCapillary<>>().set_volume(
+            Model::template state_of<WillettCapillary<>>(st), 1e-13 + 2e-11 * u(rng) * u(rng),
+            s.p.r[list.i[k]], s.p.r[list.j[k]], false);
+  }
+}
+
+template <class Model>
+using EventsOf = std::conditional_t<Model::can_bond, ContactEvents<double>, NoEvents>;
+
+template <class Model> struct Outcome {
+  std::vector<Vec3<double>> f, torque;
+  std::vector<unsigned char> history;
+  std::vector<ContactEvent<double>> events;
+};
+
+template <class Model>
+Outcome<Model> outcome(const Packing& s, const PairList<typename Model::state_type>& list,
+                       const EventsOf<Model>& ev) {
+  Outcome<Model> o{s.p.f, s.p.torque, {}, {}};
+  const auto* bytes = reinterpret_cast<const unsigned char*>(&list.state[0]);
+  o.history.assign(bytes, bytes + list.size() * sizeof(list.state[0]));
+  if constexpr (Model::can_bond)
+    o.events = ev.events();
+  return o;
+}
+
+template <class Model> bool same(const Outcome<Model>& a, const Outcome<Model>& b) {
+  bool events = a.events.size() == b.events.size();
+  for (std::size_t e = 0; events && e < a.events.size(); ++e)
+    events = a.events[e].contact == b.events[e].contact && a.events[e].kind == b.events[e].kind &&
+             same_bits(a.events[e].volume, b.events[e].volume);
+  return same_bits(a.f, b.f) && same_bits(a.torque, b.torque) && a.history == b.history && events;
+}
+
+/// One step of forces from the same seeded history through the one-pair kernel, the dispatching
+/// kernel and the threaded one; returns the one-pair outcome for further checks.
+template <class Model> Outcome<Model> check_tangential(const Model& model, unsigned seed) {
+  const Packing start = random_packing(seed);
+  NeighborList<Model, Box<>> nl(4e-4, model.reach());
+  Packing s = start;
+  nl.rebuild(s.p, s.box);
+  seed_history(model, s, nl.pairs(), seed);
+  const NeighborList<Model, Box<>> seeded = nl;
+  const Vec3<double> g(0, 0, -9.81);
+
+  EventsOf<Model> ev;
+  s.p.reset_forces(g);
+  detail::evaluate_pairs_scalar(model, s.p, nl.pairs(), s.box, 1e-5, ev);
+  const Outcome<Model> one_pair = outcome<Model>(s, nl.pairs(), ev);
+  for (std::size_t a = 0; a < s.p.size(); ++a)
+    REQUIRE(std::isfinite(s.p.f[a].norm() + s.p.torque[a].norm()));
+
+  nl = seeded;
+  ev.clear();
+  s.p.reset_forces(g);
+  evaluate_pairs(model, s.p, nl.pairs(), s.box, 1e-5, ev);
+  CHECK(same(outcome<Model>(s, nl.pairs(), ev), one_pair));
+
+  PairForceBuffers<double, EventsOf<Model>> buffers;
+  for (int threads : {2, 3}) {
+    nl = seeded;
+    ev.clear();
+    s.p.reset_forces(g);
+    evaluate_pairs(model, s.p, nl, s.box, 1e-5, ev, buffers, threads);
+    CHECK(same(outcome<Model>(s, nl.pairs(), ev), one_pair));
+  }
+  return one_pair;
 }
 
 } // namespace
 
 TEST_CASE("the dry frictionless model takes the four-pair kernel; others do not", "[lanes]") {
-  STATIC_REQUIRE(Dry::lanes);
-  STATIC_REQUIRE_FALSE(ContactModel<LinearViscoelastic<>, SlidingFriction<>>::lanes);
-  STATIC_REQUIRE_FALSE(ContactModel<LinearViscoelastic<>, WillettCapillary<>>::lanes);
+  STATIC_REQUIRE(Dry::lanes_normal);
+  STATIC_REQUIRE_FALSE(ContactModel<LinearViscoelastic<>, SlidingFriction<>>::lanes_normal);
+  STATIC_REQUIRE_FALSE(ContactModel<LinearViscoelastic<>, WillettCapillary<>>::lanes_normal);
   STATIC_REQUIRE_FALSE(
       detail::lane_kernel_fits<ContactModel<LinearViscoelastic<float>>, float, Box<float>>::value);
   if (!detail::cpu_has_avx())
@@ -106,6 +209,26 @@ TEST_CASE("the four-pair kernel gives bitwise the forces of the one-pair kernel"
     partial += check_kernels(Dry(LinearViscoelastic<>(clamped)), seed);
   }
   CHECK(partial > 0); // some packing ended in a partial block
+}
+
+TEST_CASE("with friction and bridges the four-pair kernel gives bitwise the one-pair results",
+          "[lanes]") {
+  STATIC_REQUIRE(Wet::lanes_tangential);
+  STATIC_REQUIRE(Frictional::lanes_tangential);
+  std::size_t formed = 0, ruptured = 0;
+  for (unsigned seed : {5u, 6u}) {
+    // mu 0.01 (nearly every contact slides) and 0.5 (most stick); with and without a taper
+    for (double mu : {0.01, 0.5}) {
+      check_tangential(table_model<Frictional>(mu, 0.0), seed);
+      for (double taper : {0.0, 0.2}) {
+        const auto o = check_tangential(table_model<Wet>(mu, taper), seed);
+        for (const auto& e : o.events)
+          (e.kind == EventKind::formed ? formed : ruptured)++;
+      }
+    }
+  }
+  CHECK(formed > 10);
+  CHECK(ruptured > 10);
 }
 
 TEST_CASE("lanes compute lane by lane what doubles compute", "[lanes]") {

@@ -33,6 +33,7 @@
 #include <utility>
 
 #include "contact.hpp"
+#include "detail/simd.hpp"
 #include "lanes.hpp"
 
 namespace wetdem {
@@ -88,6 +89,30 @@ struct has_lane_normal<L, std::void_t<decltype(std::declval<const L&>().normal_f
                               std::declval<const Lanes<typename L::scalar, 4>&>()))>>
     : std::true_type {};
 
+template <class L, class = void> struct lane_state_of {
+  struct type {};
+};
+template <class L> struct lane_state_of<L, std::void_t<typename L::lane_state>> {
+  using type = typename L::lane_state;
+};
+
+#if WETDEM_HAS_LANES
+template <class L, class = void> struct has_lanes : std::false_type {};
+template <class L>
+struct has_lanes<L, std::void_t<decltype(std::declval<const L&>().lanes(
+                        std::declval<const LaneContact&>(), std::declval<typename L::lane_state&>(),
+                        std::declval<LaneForce&>(), std::declval<LaneForce&>().normal))>>
+    : std::true_type {};
+template <class L, class = void> struct has_lane_check : std::false_type {};
+template <class L>
+struct has_lane_check<
+    L, std::void_t<decltype(void(std::declval<const L&>().lanes_need_scalar(
+           std::declval<const LaneContact&>(), std::declval<const typename L::lane_state&>(),
+           std::declval<LaneForce&>().normal)))>> : std::true_type {};
+#else
+template <class L> struct has_lanes : std::false_type {};
+#endif
+
 template <class First, class...> struct first_of { using type = First; };
 
 template <class L, class... Ls> struct index_of;
@@ -129,8 +154,17 @@ public:
   /// True when the pair kernel may evaluate four contacts at once: no law keeps history, bonds,
   /// reaches across gaps or pushes tangentially, and every law gives its normal force through
   /// `normal_force` on lanes (see lanes.hpp).
-  static constexpr bool lanes = stateless && !can_bond && !has_reach && !has_tangential &&
-                                (detail::has_lane_normal<Laws>::value && ...);
+  static constexpr bool lanes_normal = stateless && !can_bond && !has_reach && !has_tangential &&
+                                       (detail::has_lane_normal<Laws>::value && ...);
+
+  /// True when the pair kernel may evaluate four contacts with tangential laws at once: every law
+  /// has a four-contact form (`lane_state`, `load_lane`, `store_lane`, `lanes`, optionally
+  /// `lanes_need_scalar` for contacts that must take the one-pair path, such as those with
+  /// events) and none reaches across gaps.
+  static constexpr bool lanes_tangential =
+      has_tangential && !has_reach && (detail::has_lanes<Laws>::value && ...);
+  /// The four-contact history of the laws (their lane_state, in law order).
+  using lane_state = std::tuple<typename detail::lane_state_of<Laws>::type...>;
 
   ContactModel() = default;
   explicit ContactModel(Laws... laws) : laws_(std::move(laws)...) {}
@@ -198,7 +232,8 @@ public:
   }
 
   /// The total normal force of the laws, each given the overlap and its rate, summed in law
-  /// order from zero exactly as evaluate() accumulates ContactForce::normal (models with `lanes`).
+  /// order from zero exactly as evaluate() accumulates ContactForce::normal (models with
+  /// `lanes_normal`).
   template <class V> WETDEM_INLINE V normal_force(const V& overlap, const V& rate) const {
     V normal(T(0));
     std::apply(
@@ -206,6 +241,26 @@ public:
         laws_);
     return normal;
   }
+
+#if WETDEM_HAS_LANES
+  /// Lane l of the four-contact history from one contact's history, and back.
+  static void load_lanes(lane_state& ls, int l, const state_type& s) {
+    load_impl(ls, l, s, std::index_sequence_for<Laws...>{});
+  }
+  static void store_lanes(const lane_state& ls, int l, state_type& s) {
+    store_impl(ls, l, s, std::index_sequence_for<Laws...>{});
+  }
+  /// evaluate() on four contacts: each law's four-contact form in law order.
+  WETDEM_AVX void lanes(const detail::LaneContact& c, lane_state& ls, detail::LaneForce& f,
+                        __m256d touch) const {
+    lanes_impl(c, ls, f, touch, std::index_sequence_for<Laws...>{});
+  }
+  /// Lanes that some law wants evaluated on the one-pair path (all ones there).
+  WETDEM_AVX __m256d lanes_need_scalar(const detail::LaneContact& c, const lane_state& ls,
+                                       __m256d touch) const {
+    return check_impl(c, ls, touch, std::index_sequence_for<Laws...>{});
+  }
+#endif
 
   /// Whether some law holds this contact bonded (it must be evaluated, and kept listed).
   static bool bonded(const state_type& s) {
@@ -223,7 +278,9 @@ public:
   }
 
   /// Clears the history of an unbonded contact whose surfaces do not touch.
-  static void release(state_type& s) { release_impl(s, std::index_sequence_for<Laws...>{}); }
+  static void release(state_type& s) {
+    release_impl(s, std::index_sequence_for<Laws...>{});
+  }
 
 private:
   template <class F, std::size_t... I>
@@ -263,6 +320,38 @@ private:
     if constexpr (detail::has_release<L>::value)
       L::release(st);
   }
+
+#if WETDEM_HAS_LANES
+  template <std::size_t... I>
+  static void load_impl(lane_state& ls, int l, const state_type& s, std::index_sequence<I...>) {
+    (Laws::load_lane(std::get<I>(ls), l, std::get<I>(s)), ...);
+  }
+  template <std::size_t... I>
+  static void store_impl(const lane_state& ls, int l, state_type& s, std::index_sequence<I...>) {
+    (Laws::store_lane(std::get<I>(ls), l, std::get<I>(s)), ...);
+  }
+  template <std::size_t... I>
+  WETDEM_AVX void lanes_impl(const detail::LaneContact& c, lane_state& ls, detail::LaneForce& f,
+                             __m256d touch, std::index_sequence<I...>) const {
+    (std::get<I>(laws_).lanes(c, std::get<I>(ls), f, touch), ...);
+  }
+  template <std::size_t I>
+  WETDEM_AVX __m256d check_one(const detail::LaneContact& c, const lane_state& ls,
+                               __m256d touch) const {
+    using L = std::tuple_element_t<I, std::tuple<Laws...>>;
+    if constexpr (detail::has_lane_check<L>::value)
+      return std::get<I>(laws_).lanes_need_scalar(c, std::get<I>(ls), touch);
+    else
+      return _mm256_setzero_pd();
+  }
+  template <std::size_t... I>
+  WETDEM_AVX __m256d check_impl(const detail::LaneContact& c, const lane_state& ls, __m256d touch,
+                                std::index_sequence<I...>) const {
+    __m256d any = _mm256_setzero_pd();
+    ((any = _mm256_or_pd(any, check_one<I>(c, ls, touch))), ...);
+    return any;
+  }
+#endif
 
   std::tuple<Laws...> laws_;
 };

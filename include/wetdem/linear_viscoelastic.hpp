@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "contact.hpp"
+#include "detail/simd.hpp"
 #include "detail/validate.hpp"
 #include "lanes.hpp"
 
@@ -93,6 +94,22 @@ public:
     f.normal += fn;
     f.repulsive += fn;
   }
+
+#if WETDEM_HAS_LANES
+  /// touching() on four contacts, on the lanes where `touch` is set (the four-pair kernel).
+  struct lane_state {};
+  static void load_lane(lane_state&, int, const state_type&) {}
+  static void store_lane(const lane_state&, int, state_type&) {}
+  WETDEM_AVX void lanes(const detail::LaneContact& c, lane_state&, detail::LaneForce& f,
+                        __m256d touch) const {
+    Lanes<double, 4> overlap, rate;
+    _mm256_storeu_pd(overlap.v, c.overlap);
+    _mm256_storeu_pd(rate.v, c.vn);
+    const __m256d fn = _mm256_loadu_pd(normal_force(overlap, rate).v);
+    f.normal = detail::lane_select(touch, _mm256_add_pd(f.normal, fn), f.normal);
+    f.repulsive = detail::lane_select(touch, _mm256_add_pd(f.repulsive, fn), f.repulsive);
+  }
+#endif
 
   /// Elastic energy stored in one contact of overlap delta.
   T elastic_energy(T overlap) const {

@@ -148,18 +148,24 @@ void evaluate_pairs_scalar(const Model& model_in, Particles<T>& p,
 }
 
 #if WETDEM_HAS_LANES
-/// The four-pair kernel on one thread (models with ContactModel::lanes in a Box of doubles).
-template <class Model, class State>
-void evaluate_pairs_lanes(const Model& model_in, Particles<double>& p, const PairList<State>& list,
-                          const Box<double>& box) {
+/// The four-pair kernel on one thread (models with ContactModel::lanes_normal or
+/// lanes_tangential in a Box of doubles).
+template <class Model, class Sink>
+void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
+                          PairList<typename Model::state_type>& list, const Box<double>& box,
+                          double dt, Sink& sink) {
   LaneStore& s = lane_scratch();
   const std::size_t np = p.size();
-  s.resize(np);
+  s.resize(np, Model::has_tangential);
   s.set_shifts(box);
   s.pack(p, 0, np);
-  lane_pairs<false>(model_in, s, list, 0, list.size(), nullptr, nullptr);
+  if constexpr (Model::lanes_normal)
+    lane_pairs<false>(model, s, list, 0, list.size(), nullptr, nullptr);
+  else
+    lane_pairs_tangential(model, p, list, box, s, 0, list.size(), dt, sink,
+                          LaneSink<false>{s, nullptr, nullptr, nullptr});
   for (std::size_t a = 0; a < np; ++a)
-    s.unpack_force(p, a);
+    s.unpack(p, a);
 }
 #endif
 
@@ -172,7 +178,7 @@ template <class Model, class T, class Domain> bool uses_lane_kernel() {
 
 /// Evaluates `model` on every listed pair and adds the forces and torques to the particles.
 /// Events (bridge formation and rupture) go to `sink`, tagged with the pair's slot in the list.
-/// Models with ContactModel::lanes in a Box of doubles take the four-pair kernel where the
+/// Models with ContactModel::lanes_normal in a Box of doubles take the four-pair kernel where the
 /// processor runs AVX (bitwise the same results, see detail/pair_lanes.hpp).
 template <class Model, class T, class Domain, class Sink>
 void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model::state_type>& list,
@@ -180,7 +186,7 @@ void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model
 #if WETDEM_HAS_LANES
   if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
     if (detail::cpu_has_avx() && list.size() > 0) {
-      detail::evaluate_pairs_lanes(model, p, list, dom);
+      detail::evaluate_pairs_lanes(model, p, list, dom, dt, sink);
       return;
     }
   }
@@ -243,15 +249,17 @@ WETDEM_INLINE void sum_pairs_of(Particles<T>& p, std::size_t a, const PairIncide
 
 #if WETDEM_HAS_LANES
 /// The four-pair kernel on nt threads: each packs its share of the particles, evaluates its share
-/// of the pairs (straddling particles' contributions stored), then unpacks its particles' forces
-/// and sums the stored contributions of its straddling ones, in list order as everywhere.
-template <class Model, class State, class Sink>
-void evaluate_pairs_lanes(const Model& model_in, Particles<double>& p, const PairList<State>& list,
-                          const Box<double>& box, const PairIncidence& inc,
-                          PairForceBuffers<double, Sink>& b, int nt) {
+/// of the pairs (straddling particles' contributions stored, events in its own sink), then
+/// unpacks its particles and sums the stored contributions of its straddling ones, in list order
+/// as everywhere.
+template <class Model, class Sink>
+void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
+                          PairList<typename Model::state_type>& list, const Box<double>& box,
+                          double dt, const PairIncidence& inc, PairForceBuffers<double, Sink>& b,
+                          int nt) {
   LaneStore& s = lane_scratch();
   const std::size_t np = p.size();
-  s.resize(np);
+  s.resize(np, Model::has_tangential);
   s.set_shifts(box);
   const std::uint8_t* straddles = inc.straddling().data();
 #ifdef _OPENMP
@@ -261,16 +269,22 @@ void evaluate_pairs_lanes(const Model& model_in, Particles<double>& p, const Pai
     const int t = thread_index();
     const Share mine = share(np, t, nt);
     s.pack(p, mine.begin, mine.end);
+    Sink& local = b.sinks[std::size_t(t)];
+    local.clear();
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
-    lane_pairs<true>(model_in, s, list, inc.bounds()[std::size_t(t)],
-                     inc.bounds()[std::size_t(t) + 1], straddles, b.force.data());
+    const std::size_t begin = inc.bounds()[std::size_t(t)], end = inc.bounds()[std::size_t(t) + 1];
+    if constexpr (Model::lanes_normal)
+      lane_pairs<true>(model, s, list, begin, end, straddles, b.force.data());
+    else
+      lane_pairs_tangential(model, p, list, box, s, begin, end, dt, local,
+                            LaneSink<true>{s, straddles, b.force.data(), b.torque.data()});
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
     for (std::size_t a = mine.begin; a < mine.end; ++a) {
-      s.unpack_force(p, a);
+      s.unpack(p, a);
       if (straddles[a])
         sum_pairs_of<Model>(p, a, inc, list, box, b);
     }
@@ -311,7 +325,9 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
 #if WETDEM_HAS_LANES
   if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
     if (detail::cpu_has_avx()) {
-      detail::evaluate_pairs_lanes(model_in, p, list, dom_in, inc, b, nt);
+      detail::evaluate_pairs_lanes(model_in, p, list, dom_in, dt, inc, b, nt);
+      for (const Sink& local : b.sinks)
+        sink.append(local);
       return;
     }
   }

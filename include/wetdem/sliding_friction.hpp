@@ -13,6 +13,7 @@
 #include <cmath>
 
 #include "contact.hpp"
+#include "detail/simd.hpp"
 #include "detail/validate.hpp"
 
 namespace wetdem {
@@ -84,12 +85,78 @@ public:
     f.tangential += ft;
   }
 
+#if WETDEM_HAS_LANES
+  /// touching() on four contacts where `touch` is set, apart() (spring released) elsewhere: the
+  /// same operations in the same order, the sliding branch taken by mask.
+  struct lane_state {
+    alignas(32) double x[4], y[4], z[4];
+  };
+  static void load_lane(lane_state& ls, int l, const state_type& s) {
+    ls.x[l] = s.spring[0];
+    ls.y[l] = s.spring[1];
+    ls.z[l] = s.spring[2];
+  }
+  static void store_lane(const lane_state& ls, int l, state_type& s) {
+    s.spring = Vec3<T>(ls.x[l], ls.y[l], ls.z[l]);
+  }
+  /// The elongation that gives tangential force ft on a sliding contact: -(ft + gamma_t v_t) / k_t.
+  WETDEM_AVX static __m256d spring_of(__m256d ft, __m256d vt, __m256d g, __m256d inv_k) {
+    return _mm256_mul_pd(
+        _mm256_xor_pd(_mm256_add_pd(ft, _mm256_mul_pd(g, vt)), _mm256_set1_pd(-0.0)), inv_k);
+  }
+  WETDEM_AVX void lanes(const detail::LaneContact& c, lane_state& ls, detail::LaneForce& f,
+                        __m256d touch) const {
+    using detail::lane_select;
+    const __m256d vtx = _mm256_sub_pd(c.vrel.x, _mm256_mul_pd(c.vn, c.n.x));
+    const __m256d vty = _mm256_sub_pd(c.vrel.y, _mm256_mul_pd(c.vn, c.n.y));
+    const __m256d vtz = _mm256_sub_pd(c.vrel.z, _mm256_mul_pd(c.vn, c.n.z));
+    __m256d sx = _mm256_load_pd(ls.x), sy = _mm256_load_pd(ls.y), sz = _mm256_load_pd(ls.z);
+    const __m256d along =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(sx, c.n.x), _mm256_mul_pd(sy, c.n.y)),
+                      _mm256_mul_pd(sz, c.n.z));
+    sx = _mm256_add_pd(_mm256_sub_pd(sx, _mm256_mul_pd(along, c.n.x)), _mm256_mul_pd(vtx, c.dt));
+    sy = _mm256_add_pd(_mm256_sub_pd(sy, _mm256_mul_pd(along, c.n.y)), _mm256_mul_pd(vty, c.dt));
+    sz = _mm256_add_pd(_mm256_sub_pd(sz, _mm256_mul_pd(along, c.n.z)), _mm256_mul_pd(vtz, c.dt));
+    const __m256d mk = _mm256_set1_pd(-p_.stiffness), g = _mm256_set1_pd(p_.damping);
+    __m256d fx = _mm256_sub_pd(_mm256_mul_pd(mk, sx), _mm256_mul_pd(g, vtx));
+    __m256d fy = _mm256_sub_pd(_mm256_mul_pd(mk, sy), _mm256_mul_pd(g, vty));
+    __m256d fz = _mm256_sub_pd(_mm256_mul_pd(mk, sz), _mm256_mul_pd(g, vtz));
+    const __m256d load = p_.cap == CoulombCap::repulsive ? f.repulsive : f.normal;
+    const __m256d limit =
+        _mm256_mul_pd(_mm256_set1_pd(p_.friction), _mm256_max_pd(_mm256_setzero_pd(), load));
+    const __m256d ft2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(fx, fx), _mm256_mul_pd(fy, fy)),
+                                      _mm256_mul_pd(fz, fz));
+    const __m256d slide = _mm256_cmp_pd(ft2, _mm256_mul_pd(limit, limit), _CMP_GT_OQ);
+    const __m256d scale = _mm256_div_pd(limit, _mm256_sqrt_pd(ft2));
+    fx = lane_select(slide, _mm256_mul_pd(fx, scale), fx);
+    fy = lane_select(slide, _mm256_mul_pd(fy, scale), fy);
+    fz = lane_select(slide, _mm256_mul_pd(fz, scale), fz);
+    if (p_.stiffness > T(0)) {
+      const __m256d ik = _mm256_set1_pd(inv_stiffness_);
+      sx = lane_select(slide, spring_of(fx, vtx, g, ik), sx);
+      sy = lane_select(slide, spring_of(fy, vty, g, ik), sy);
+      sz = lane_select(slide, spring_of(fz, vtz, g, ik), sz);
+    }
+    const __m256d zero = _mm256_setzero_pd();
+    _mm256_store_pd(ls.x, lane_select(touch, sx, zero));
+    _mm256_store_pd(ls.y, lane_select(touch, sy, zero));
+    _mm256_store_pd(ls.z, lane_select(touch, sz, zero));
+    f.tangential.x = lane_select(touch, _mm256_add_pd(f.tangential.x, fx), f.tangential.x);
+    f.tangential.y = lane_select(touch, _mm256_add_pd(f.tangential.y, fy), f.tangential.y);
+    f.tangential.z = lane_select(touch, _mm256_add_pd(f.tangential.z, fz), f.tangential.z);
+  }
+#endif
+
   /// Called when the surfaces do not touch: the spring is released.
   template <class Rec> void apart(const Contact<T>&, state_type& s, ContactForce<T>&, Rec&) const {
     s.spring.setZero();
   }
-  static void release(state_type& s) { s.spring.setZero(); }
-  static void rotate(state_type& s, const Eigen::Matrix<T, 3, 3>& R) { s.spring = R * s.spring; }
+  static void release(state_type& s) {
+    s.spring.setZero();
+  }
+  static void rotate(state_type& s, const Eigen::Matrix<T, 3, 3>& R) {
+    s.spring = R * s.spring;
+  }
 
 private:
   Params p_;

@@ -21,6 +21,7 @@
 #include <cmath>
 
 #include "contact.hpp"
+#include "detail/simd.hpp"
 #include "detail/validate.hpp"
 
 namespace wetdem {
@@ -142,6 +143,49 @@ public:
     const T sn = gap * s.scale;
     f.normal -= s.f_max / (T(1) + sn * (T(1.05) + T(2.5) * sn)) * taper_factor(gap, s.rupture);
   }
+
+#if WETDEM_HAS_LANES
+  /// touching() and apart() on four contacts that hold a bridge and neither form nor rupture one
+  /// now; lanes_need_scalar() names the others (events are recorded on the one-pair path).
+  struct lane_state {
+    alignas(32) double rupture[4], scale[4], f_max[4];
+  };
+  static void load_lane(lane_state& ls, int l, const state_type& s) {
+    ls.rupture[l] = s.rupture;
+    ls.scale[l] = s.scale;
+    ls.f_max[l] = s.f_max;
+  }
+  static void store_lane(const lane_state&, int, state_type&) {}
+  /// Lanes that form a bridge (touching without one) or rupture it (beyond S_c), and, with a
+  /// taper, every bridge across a gap.
+  WETDEM_AVX __m256d lanes_need_scalar(const detail::LaneContact& c, const lane_state& ls,
+                                       __m256d touch) const {
+    const __m256d rupture = _mm256_load_pd(ls.rupture);
+    const __m256d bonded = _mm256_cmp_pd(rupture, _mm256_setzero_pd(), _CMP_GE_OQ);
+    const __m256d gap = _mm256_xor_pd(c.overlap, _mm256_set1_pd(-0.0));
+    const __m256d beyond = p_.taper > T(0) ? _mm256_castsi256_pd(_mm256_set1_epi64x(-1))
+                                           : _mm256_cmp_pd(gap, rupture, _CMP_GT_OQ);
+    return _mm256_or_pd(_mm256_andnot_pd(bonded, touch),
+                        _mm256_andnot_pd(touch, _mm256_and_pd(bonded, beyond)));
+  }
+  WETDEM_AVX void lanes(const detail::LaneContact& c, lane_state& ls, detail::LaneForce& f,
+                        __m256d touch) const {
+    const __m256d one = _mm256_set1_pd(1.0), f_max = _mm256_load_pd(ls.f_max);
+    const __m256d bonded =
+        _mm256_cmp_pd(_mm256_load_pd(ls.rupture), _mm256_setzero_pd(), _CMP_GE_OQ);
+    const __m256d sn =
+        _mm256_mul_pd(_mm256_xor_pd(c.overlap, _mm256_set1_pd(-0.0)), _mm256_load_pd(ls.scale));
+    const __m256d across = _mm256_mul_pd(
+        _mm256_div_pd(
+            f_max,
+            _mm256_add_pd(
+                one, _mm256_mul_pd(sn, _mm256_add_pd(_mm256_set1_pd(1.05),
+                                                     _mm256_mul_pd(_mm256_set1_pd(2.5), sn))))),
+        one);
+    const __m256d pull = detail::lane_select(touch, f_max, across);
+    f.normal = detail::lane_select(bonded, _mm256_sub_pd(f.normal, pull), f.normal);
+  }
+#endif
 
 private:
   Params p_;

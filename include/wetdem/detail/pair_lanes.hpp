@@ -1,10 +1,10 @@
 #pragma once
 /// \file detail/pair_lanes.hpp
 /// The pair kernel four pairs at a time, for models whose laws give the normal force from the
-/// overlap and its rate alone (ContactModel::lanes: the dry frictionless composition) in a Box of
-/// doubles. Positions with radii, velocities and forces are copied into packed records of four
-/// doubles (one SIMD load each), four pairs' records are transposed into lanes, the geometry and
-/// the laws run on the lanes, and the forces are transposed back and added to both particles in
+/// overlap and its rate alone (ContactModel::lanes_normal: the dry frictionless composition) in a
+/// Box of doubles. Positions with radii, velocities and forces are copied into packed records of
+/// four doubles (one SIMD load each), four pairs' records are transposed into lanes, the geometry
+/// and the laws run on the lanes, and the forces are transposed back and added to both particles in
 /// list order. The arithmetic is that of the one-pair kernel operation for operation (AVX without
 /// FMA, same order of every sum), so the results are bitwise the same as the scalar path's: the
 /// choice of path never changes a simulation, on any machine or thread count.
@@ -21,32 +21,20 @@
 #include "../box.hpp"
 #include "../lanes.hpp"
 #include "../particles.hpp"
-
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(WETDEM_NO_LANES)
-#define WETDEM_HAS_LANES 1
-#include <immintrin.h>
-#define WETDEM_AVX __attribute__((target("avx")))
-#else
-#define WETDEM_HAS_LANES 0
-#endif
+#include "simd.hpp"
 
 namespace wetdem::detail {
 
 template <class Model, class = void> struct model_has_lanes : std::false_type {};
 template <class Model>
-struct model_has_lanes<Model, std::enable_if_t<Model::lanes>> : std::true_type {};
+struct model_has_lanes<Model, std::enable_if_t<Model::lanes_normal || Model::lanes_tangential>>
+    : std::true_type {};
 
 /// Whether the four-pair kernel serves this model, scalar and domain.
 template <class Model, class T, class Domain> struct lane_kernel_fits : std::false_type {};
 #if WETDEM_HAS_LANES
 template <class Model>
 struct lane_kernel_fits<Model, double, Box<double>> : model_has_lanes<Model> {};
-
-/// True when this processor runs AVX (asked once).
-inline bool cpu_has_avx() {
-  static const bool yes = __builtin_cpu_supports("avx");
-  return yes;
-}
 
 /// Four doubles on a 32-byte boundary: x, y, z and the radius, or a velocity or force and 0.
 struct alignas(32) Record {
@@ -55,24 +43,41 @@ struct alignas(32) Record {
 
 /// Packed copies of what the lane kernel reads and writes. Keep one per scene (it only grows).
 struct LaneStore {
-  std::vector<Record> xr, v, f;
+  std::vector<Record> xr, v, f, w, t; ///< w, t: spin and torque, for tangential models only
   Record shift[9];
+  bool spin = false;
 
-  void resize(std::size_t n) {
+  void resize(std::size_t n, bool with_spin) {
+    spin = with_spin;
     xr.resize(n);
     v.resize(n);
     f.resize(n);
-  }
-  /// Copies particles [begin, end): position and radius, velocity, and the force so far.
-  void pack(const Particles<double>& p, std::size_t begin, std::size_t end) {
-    for (std::size_t a = begin; a < end; ++a) {
-      xr[a] = Record{{p.x[a][0], p.x[a][1], p.x[a][2], p.r[a]}};
-      v[a] = Record{{p.v[a][0], p.v[a][1], p.v[a][2], 0.0}};
-      f[a] = Record{{p.f[a][0], p.f[a][1], p.f[a][2], 0.0}};
+    if (spin) {
+      w.resize(n);
+      t.resize(n);
     }
   }
-  void unpack_force(Particles<double>& p, std::size_t a) const {
+  static Record record(const Vec3<double>& a, double last) {
+    return Record{{a[0], a[1], a[2], last}};
+  }
+  /// Copies particles [begin, end): position and radius, velocity, the force so far, and with
+  /// spin the angular velocity and the torque so far.
+  void pack(const Particles<double>& p, std::size_t begin, std::size_t end) {
+    for (std::size_t a = begin; a < end; ++a) {
+      xr[a] = record(p.x[a], p.r[a]);
+      v[a] = record(p.v[a], 0.0);
+      f[a] = record(p.f[a], 0.0);
+    }
+    if (spin)
+      for (std::size_t a = begin; a < end; ++a) {
+        w[a] = record(p.w[a], 0.0);
+        t[a] = record(p.torque[a], 0.0);
+      }
+  }
+  void unpack(Particles<double>& p, std::size_t a) const {
     p.f[a] = Vec3<double>(f[a].a[0], f[a].a[1], f[a].a[2]);
+    if (spin)
+      p.torque[a] = Vec3<double>(t[a].a[0], t[a].a[1], t[a].a[2]);
   }
   void set_shifts(const Box<double>& box) {
     for (int c = 0; c < 9; ++c) {
@@ -189,9 +194,194 @@ WETDEM_AVX void lane_pairs(const Model model, LaneStore& s, const PairList<State
       add_lane<Skipping>(s, list, k + l, F[l], skip, stored);
   }
 }
-#else
-inline bool cpu_has_avx() {
-  return false;
+
+WETDEM_AVX inline LaneVec lane_cross(const LaneVec& a, const LaneVec& b) {
+  return {_mm256_sub_pd(_mm256_mul_pd(a.y, b.z), _mm256_mul_pd(a.z, b.y)),
+          _mm256_sub_pd(_mm256_mul_pd(a.z, b.x), _mm256_mul_pd(a.x, b.z)),
+          _mm256_sub_pd(_mm256_mul_pd(a.x, b.y), _mm256_mul_pd(a.y, b.x))};
+}
+WETDEM_AVX inline __m256d lane_dot(const LaneVec& a, const LaneVec& b) {
+  return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a.x, b.x), _mm256_mul_pd(a.y, b.y)),
+                       _mm256_mul_pd(a.z, b.z));
+}
+WETDEM_AVX inline LaneVec lane_scaled(__m256d s, const LaneVec& a) {
+  return {_mm256_mul_pd(s, a.x), _mm256_mul_pd(s, a.y), _mm256_mul_pd(s, a.z)};
+}
+/// Records r[0..3] as lanes: x, y, z (the fourth element dropped).
+WETDEM_AVX inline LaneVec lane_vec(__m256d r[4]) {
+  transpose4(r[0], r[1], r[2], r[3]);
+  return {r[0], r[1], r[2]};
+}
+/// Lanes x, y, z as records (fourth element 0).
+WETDEM_AVX inline void lane_records(const LaneVec& a, __m256d r[4]) {
+  r[0] = a.x;
+  r[1] = a.y;
+  r[2] = a.z;
+  r[3] = _mm256_setzero_pd();
+  transpose4(r[0], r[1], r[2], r[3]);
+}
+
+/// Where the tangential kernel puts a pair's contribution: added to both particles' packed
+/// force and torque, or, when Skipping and a particle is flagged, stored for the straddling sums.
+template <bool Skipping> struct LaneSink {
+  LaneStore& s;
+  const std::uint8_t* skip;
+  Vec3<double>* force;
+  Vec3<double>* torque;
+
+  WETDEM_AVX static Vec3<double> vec(__m256d r) {
+    alignas(32) double out[4];
+    _mm256_store_pd(out, r);
+    return Vec3<double>(out[0], out[1], out[2]);
+  }
+  WETDEM_AVX static void add(Record& to, __m256d r) {
+    _mm256_store_pd(to.a, _mm256_add_pd(_mm256_load_pd(to.a), r));
+  }
+  WETDEM_AVX static void sub(Record& to, __m256d r) {
+    _mm256_store_pd(to.a, _mm256_sub_pd(_mm256_load_pd(to.a), r));
+  }
+  WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj) {
+    const bool si = Skipping && skip[i], sj = Skipping && skip[j];
+    if (Skipping && (si || sj)) {
+      force[k] = vec(F);
+      torque[2 * k] = vec(ti);
+      torque[2 * k + 1] = vec(tj);
+    }
+    if (!si) {
+      add(s.f[i], F);
+      add(s.t[i], ti);
+    }
+    if (!sj) {
+      sub(s.f[j], F);
+      add(s.t[j], tj);
+    }
+  }
+  WETDEM_AVX static __m256d record(const Vec3<double>& a) {
+    return _mm256_setr_pd(a[0], a[1], a[2], 0.0);
+  }
+};
+
+// Defined in pair_forces.hpp, which includes this header.
+template <class Model, class T, class Domain, class Sink>
+bool pair_contribution(const Model& model, const Particles<T>& p,
+                       PairList<typename Model::state_type>& list, const Domain& dom, std::size_t k,
+                       T dt, T reach, Sink& sink, Vec3<T>& F, Vec3<T>& torque_i, Vec3<T>& torque_j);
+
+/// Pairs k .. min(k + 4, end) of a tangential model on the one-pair path, in list order (blocks
+/// where some contact has an event): exactly what the scalar kernel does for each.
+template <bool Skipping, class Model, class State, class Events>
+WETDEM_AVX void scalar_block(const Model& model, const Particles<double>& p, PairList<State>& list,
+                             const Box<double>& box, std::size_t k, std::size_t end, double dt,
+                             Events& events, LaneSink<Skipping>& out) {
+  for (; k < end; ++k) {
+    Vec3<double> F = Vec3<double>::Zero(), ti = Vec3<double>::Zero(), tj = Vec3<double>::Zero();
+    const bool adds = pair_contribution(model, p, list, box, k, dt, 0.0, events, F, ti, tj);
+    if (adds || (Skipping && (out.skip[list.i[k]] || out.skip[list.j[k]])))
+      out.put(k, list.i[k], list.j[k], out.record(F), out.record(ti), out.record(tj));
+  }
+}
+
+/// Pairs [begin, end) of a model with ContactModel::lanes_tangential, four at a time: geometry
+/// with spin (v_rel = v_i - v_j + (a_i w_i + a_j w_j) x n), the laws' four-contact forms, force
+/// and torques on both particles. A block where some law asks for the one-pair path (a bridge
+/// forms or ruptures) runs on it instead, so events are recorded there, in list order.
+template <bool Skipping, class Model, class State, class Events>
+WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>& p,
+                                      PairList<State>& list, const Box<double>& box, LaneStore& s,
+                                      std::size_t begin, std::size_t end, double dt, Events& events,
+                                      LaneSink<Skipping> out) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
+  for (std::size_t k = begin; k < end; k += 4) {
+    const std::size_t m = end - k < 4 ? end - k : 4;
+    std::size_t q[4];
+    for (std::size_t l = 0; l < 4; ++l)
+      q[l] = l < m ? k + l : end - 1;
+    __m256d D[4], S[4], W[4], wi[4], wj[4];
+    alignas(32) double ri[4], rj[4];
+    double keep_bonded[4];
+    for (std::size_t l = 0; l < 4; ++l) {
+      const Index i = list.i[q[l]], j = list.j[q[l]];
+      const __m256d xi = _mm256_load_pd(s.xr[i].a);
+      const __m256d xj =
+          _mm256_add_pd(_mm256_load_pd(s.xr[j].a), _mm256_load_pd(s.shift[list.image[q[l]]].a));
+      D[l] = _mm256_sub_pd(xj, xi);
+      S[l] = _mm256_add_pd(xi, xj);
+      W[l] = _mm256_sub_pd(_mm256_load_pd(s.v[i].a), _mm256_load_pd(s.v[j].a));
+      wi[l] = _mm256_load_pd(s.w[i].a);
+      wj[l] = _mm256_load_pd(s.w[j].a);
+      ri[l] = s.xr[i].a[3];
+      rj[l] = s.xr[j].a[3];
+      keep_bonded[l] = Model::bonded(list.state[q[l]]) ? 1.0 : 0.0;
+    }
+    const LaneVec d = lane_vec(D), dv = lane_vec(W), spin_i = lane_vec(wi), spin_j = lane_vec(wj);
+    const __m256d act = _mm256_permute2f128_pd(_mm256_unpackhi_pd(S[0], S[1]),
+                                               _mm256_unpackhi_pd(S[2], S[3]), 0x31);
+    const __m256d d2 = lane_dot(d, d);
+    const __m256d keep =
+        _mm256_or_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(act, act), _CMP_NGE_UQ),
+                     _mm256_cmp_pd(_mm256_loadu_pd(keep_bonded), zero, _CMP_GT_OQ));
+    const int keep_bits = _mm256_movemask_pd(keep);
+    if ((keep_bits & ((1 << m) - 1)) == 0) { // nothing touches or holds: released, as scalar
+      for (std::size_t l = 0; l < m; ++l)
+        Model::release(list.state[k + l]);
+      if constexpr (Skipping)
+        for (std::size_t l = 0; l < m; ++l)
+          out.put(k + l, list.i[k + l], list.j[k + l], zero, zero, zero);
+      continue;
+    }
+    LaneContact c;
+    const __m256d dist = _mm256_sqrt_pd(d2);
+    const __m256d inv = _mm256_div_pd(one, dist);
+    const __m256d apart = _mm256_cmp_pd(dist, zero, _CMP_GT_OQ);
+    c.n.x = _mm256_and_pd(apart, _mm256_mul_pd(d.x, inv));
+    c.n.y = _mm256_and_pd(apart, _mm256_mul_pd(d.y, inv));
+    c.n.z = _mm256_blendv_pd(one, _mm256_mul_pd(d.z, inv), apart);
+    c.overlap = _mm256_sub_pd(act, dist);
+    c.r_i = _mm256_load_pd(ri);
+    c.r_j = _mm256_load_pd(rj);
+    const __m256d h = _mm256_mul_pd(half, c.overlap);
+    const __m256d ai = _mm256_sub_pd(c.r_i, h), aj = _mm256_sub_pd(c.r_j, h);
+    const LaneVec arm{_mm256_add_pd(_mm256_mul_pd(ai, spin_i.x), _mm256_mul_pd(aj, spin_j.x)),
+                      _mm256_add_pd(_mm256_mul_pd(ai, spin_i.y), _mm256_mul_pd(aj, spin_j.y)),
+                      _mm256_add_pd(_mm256_mul_pd(ai, spin_i.z), _mm256_mul_pd(aj, spin_j.z))};
+    const LaneVec turn = lane_cross(arm, c.n);
+    c.vrel = {_mm256_add_pd(dv.x, turn.x), _mm256_add_pd(dv.y, turn.y),
+              _mm256_add_pd(dv.z, turn.z)};
+    c.vn = lane_dot(c.vrel, c.n);
+    c.dt = _mm256_set1_pd(dt);
+    typename Model::lane_state ls;
+    for (std::size_t l = 0; l < 4; ++l)
+      Model::load_lanes(ls, int(l), list.state[q[l]]);
+    const __m256d touch = _mm256_cmp_pd(c.overlap, zero, _CMP_GT_OQ);
+    const int scalar_bits =
+        _mm256_movemask_pd(_mm256_and_pd(keep, model.lanes_need_scalar(c, ls, touch)));
+    if ((scalar_bits & ((1 << m) - 1)) != 0) {
+      scalar_block(model, p, list, box, k, k + m, dt, events, out);
+      continue;
+    }
+    LaneForce f{zero, zero, {zero, zero, zero}};
+    model.lanes(c, ls, f, touch);
+    for (std::size_t l = 0; l < m; ++l) {
+      if (keep_bits & (1 << l))
+        Model::store_lanes(ls, int(l), list.state[k + l]);
+      else
+        Model::release(list.state[k + l]);
+    }
+    const LaneVec F{
+        _mm256_and_pd(keep, _mm256_sub_pd(f.tangential.x, _mm256_mul_pd(f.normal, c.n.x))),
+        _mm256_and_pd(keep, _mm256_sub_pd(f.tangential.y, _mm256_mul_pd(f.normal, c.n.y))),
+        _mm256_and_pd(keep, _mm256_sub_pd(f.tangential.z, _mm256_mul_pd(f.normal, c.n.z)))};
+    const LaneVec nt = lane_cross(c.n, f.tangential);
+    const LaneVec Ti = lane_scaled(_mm256_and_pd(keep, ai), nt),
+                  Tj = lane_scaled(_mm256_and_pd(keep, aj), nt);
+    __m256d Fr[4], Tir[4], Tjr[4];
+    lane_records(F, Fr);
+    lane_records(Ti, Tir);
+    lane_records(Tj, Tjr);
+    for (std::size_t l = 0; l < m; ++l)
+      if ((keep_bits & (1 << l)) || Skipping)
+        out.put(k + l, list.i[k + l], list.j[k + l], Fr[l], Tir[l], Tjr[l]);
+  }
 }
 #endif
 
