@@ -231,6 +231,60 @@ TEST_CASE("with friction and bridges the four-pair kernel gives bitwise the one-
   CHECK(ruptured > 10);
 }
 
+namespace {
+
+/// A wet cluster orbiting the axis, spinning, just before a wedge's seam (through which it then
+/// passes) or in an open box, stepped with the four-pair kernel allowed or not.
+template <class Domain>
+Simulation<Wet, Domain, WallTypes<>, LiquidMigration<>> orbiting(const Domain& dom) {
+  using Sim = Simulation<Wet, Domain, WallTypes<>, LiquidMigration<>>;
+  typename Sim::Params sp;
+  sp.dt = 1e-5;
+  sp.gravity.setZero();
+  Sim sim(Wet(LinearViscoelastic<>{}, WillettCapillary<>{},
+              SlidingFriction<>(SlidingFriction<>::for_normal(0.3, 120, 5e-3))),
+          sp, dom);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double r = 1.1e-3, R0 = 0.06, phi0 = pi<double> / 6 - 0.03;
+  for (int k = 0; k < 24; ++k) {
+    const double a = phi0 + (k % 4) * 2.05 * r / R0, z = (k / 4) * 2.05 * r;
+    const Vec3<double> t(-std::sin(a), std::cos(a), 0);
+    sim.particles().add(Vec3<double>(R0 * std::cos(a), R0 * std::sin(a), z), r * (1 + 0.1 * u(rng)),
+                        2000, Motion::free, 0.5 * t + 0.02 * Vec3<double>(u(rng), u(rng), u(rng)),
+                        20 * Vec3<double>(u(rng), u(rng), u(rng)));
+  }
+  sim.liquid().resize(24);
+  for (auto& v : sim.liquid().film)
+    v = 30e-12;
+  return sim;
+}
+
+template <class Domain> void same_run_both_ways(const Domain& dom) {
+  auto with = orbiting(dom), without = orbiting(dom);
+  std::size_t events = 0;
+  for (int step = 0; step < 1500; ++step) {
+    detail::lanes_enabled() = true;
+    with.step();
+    detail::lanes_enabled() = false;
+    without.step();
+    events += with.pair_events().size();
+  }
+  detail::lanes_enabled() = true;
+  CHECK(events > 0);
+  CHECK(same_bits(with.particles().x, without.particles().x));
+  CHECK(same_bits(with.particles().v, without.particles().v));
+  CHECK(same_bits(with.particles().w, without.particles().w));
+  CHECK(with.liquid().film == without.liquid().film);
+}
+
+} // namespace
+
+TEST_CASE("whole wet runs are bitwise the same with and without the four-pair kernel", "[lanes]") {
+  same_run_both_ways(Box<>());
+  same_run_both_ways(Wedge<>(pi<double> / 6)); // the cluster crosses the seam
+}
+
 TEST_CASE("lanes compute lane by lane what doubles compute", "[lanes]") {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double a[4] = {1.5, -2.0, -0.0, nan}, b[4] = {0.25, 3.0, 0.0, 1.0};

@@ -150,10 +150,10 @@ void evaluate_pairs_scalar(const Model& model_in, Particles<T>& p,
 #if WETDEM_HAS_LANES
 /// The four-pair kernel on one thread (models with ContactModel::lanes_normal or
 /// lanes_tangential in a Box of doubles).
-template <class Model, class Sink>
+template <class Model, class Domain, class Sink>
 void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
-                          PairList<typename Model::state_type>& list, const Box<double>& box,
-                          double dt, Sink& sink) {
+                          PairList<typename Model::state_type>& list, const Domain& box, double dt,
+                          Sink& sink) {
   LaneStore& s = lane_scratch();
   const std::size_t np = p.size();
   s.resize(np, Model::has_tangential);
@@ -171,7 +171,7 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 
 /// Whether evaluate_pairs takes the four-pair kernel for this model, scalar and domain here.
 template <class Model, class T, class Domain> bool uses_lane_kernel() {
-  return lane_kernel_fits<Model, T, Domain>::value && cpu_has_avx();
+  return lane_kernel_fits<Model, T, Domain>::value && cpu_has_avx() && lanes_enabled();
 }
 
 } // namespace detail
@@ -185,7 +185,7 @@ void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model
                     const Domain& dom, T dt, Sink& sink) {
 #if WETDEM_HAS_LANES
   if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
-    if (detail::cpu_has_avx() && list.size() > 0) {
+    if (detail::cpu_has_avx() && detail::lanes_enabled() && list.size() > 0) {
       detail::evaluate_pairs_lanes(model, p, list, dom, dt, sink);
       return;
     }
@@ -252,11 +252,10 @@ WETDEM_INLINE void sum_pairs_of(Particles<T>& p, std::size_t a, const PairIncide
 /// of the pairs (straddling particles' contributions stored, events in its own sink), then
 /// unpacks its particles and sums the stored contributions of its straddling ones, in list order
 /// as everywhere.
-template <class Model, class Sink>
+template <class Model, class Domain, class Sink>
 void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
-                          PairList<typename Model::state_type>& list, const Box<double>& box,
-                          double dt, const PairIncidence& inc, PairForceBuffers<double, Sink>& b,
-                          int nt) {
+                          PairList<typename Model::state_type>& list, const Domain& box, double dt,
+                          const PairIncidence& inc, PairForceBuffers<double, Sink>& b, int nt) {
   LaneStore& s = lane_scratch();
   const std::size_t np = p.size();
   s.resize(np, Model::has_tangential);
@@ -324,7 +323,7 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
   auto& b = buffers;
 #if WETDEM_HAS_LANES
   if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
-    if (detail::cpu_has_avx()) {
+    if (detail::cpu_has_avx() && detail::lanes_enabled()) {
       detail::evaluate_pairs_lanes(model_in, p, list, dom_in, dt, inc, b, nt);
       for (const Sink& local : b.sinks)
         sink.append(local);

@@ -20,7 +20,9 @@
 
 #include "../box.hpp"
 #include "../lanes.hpp"
+#include "../neighbor_list.hpp"
 #include "../particles.hpp"
+#include "../wedge.hpp"
 #include "simd.hpp"
 
 namespace wetdem::detail {
@@ -35,6 +37,15 @@ template <class Model, class T, class Domain> struct lane_kernel_fits : std::fal
 #if WETDEM_HAS_LANES
 template <class Model>
 struct lane_kernel_fits<Model, double, Box<double>> : model_has_lanes<Model> {};
+/// In a wedge only pairs seen directly (not through the seam) take the lanes; a block with a
+/// pair across the seam runs on the one-pair path, so only models with that path in their
+/// four-pair kernel (the tangential one) qualify.
+template <class Model, class = void> struct model_has_tangential_lanes : std::false_type {};
+template <class Model>
+struct model_has_tangential_lanes<Model, std::enable_if_t<Model::lanes_tangential>>
+    : std::true_type {};
+template <class Model>
+struct lane_kernel_fits<Model, double, Wedge<double>> : model_has_tangential_lanes<Model> {};
 
 /// Four doubles on a 32-byte boundary: x, y, z and the radius, or a velocity or force and 0.
 struct alignas(32) Record {
@@ -80,10 +91,13 @@ struct LaneStore {
       p.torque[a] = Vec3<double>(t[a].a[0], t[a].a[1], t[a].a[2]);
   }
   void set_shifts(const Box<double>& box) {
-    for (int c = 0; c < 9; ++c) {
-      const Vec3<double>& s = box.shift(ImageCode(c));
-      shift[c] = Record{{s[0], s[1], s[2], 0.0}};
-    }
+    for (int c = 0; c < 9; ++c)
+      shift[c] = record(box.shift(ImageCode(c)), 0.0);
+  }
+  /// A wedge's lanes see only the partner itself (no shift).
+  void set_shifts(const Wedge<double>&) {
+    for (auto& r : shift)
+      r = Record{{0.0, 0.0, 0.0, 0.0}};
   }
 };
 
@@ -241,6 +255,12 @@ template <bool Skipping> struct LaneSink {
     _mm256_store_pd(to.a, _mm256_sub_pd(_mm256_load_pd(to.a), r));
   }
   WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj) {
+    put(k, i, j, F, ti, tj, F, tj);
+  }
+  /// The same where j's share must be turned back from the image frame first (pairs across a
+  /// wedge's seam): Fj and tj_own are that share in j's own frame; stored values stay in i's.
+  WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj,
+                      __m256d Fj, __m256d tj_own) {
     const bool si = Skipping && skip[i], sj = Skipping && skip[j];
     if (Skipping && (si || sj)) {
       force[k] = vec(F);
@@ -252,8 +272,8 @@ template <bool Skipping> struct LaneSink {
       add(s.t[i], ti);
     }
     if (!sj) {
-      sub(s.f[j], F);
-      add(s.t[j], tj);
+      sub(s.f[j], Fj);
+      add(s.t[j], tj_own);
     }
   }
   WETDEM_AVX static __m256d record(const Vec3<double>& a) {
@@ -269,15 +289,17 @@ bool pair_contribution(const Model& model, const Particles<T>& p,
 
 /// Pairs k .. min(k + 4, end) of a tangential model on the one-pair path, in list order (blocks
 /// where some contact has an event): exactly what the scalar kernel does for each.
-template <bool Skipping, class Model, class State, class Events>
+template <bool Skipping, class Model, class State, class Domain, class Events>
 WETDEM_AVX void scalar_block(const Model& model, const Particles<double>& p, PairList<State>& list,
-                             const Box<double>& box, std::size_t k, std::size_t end, double dt,
+                             const Domain& box, std::size_t k, std::size_t end, double dt,
                              Events& events, LaneSink<Skipping>& out) {
   for (; k < end; ++k) {
     Vec3<double> F = Vec3<double>::Zero(), ti = Vec3<double>::Zero(), tj = Vec3<double>::Zero();
     const bool adds = pair_contribution(model, p, list, box, k, dt, 0.0, events, F, ti, tj);
     if (adds || (Skipping && (out.skip[list.i[k]] || out.skip[list.j[k]])))
-      out.put(k, list.i[k], list.j[k], out.record(F), out.record(ti), out.record(tj));
+      out.put(k, list.i[k], list.j[k], out.record(F), out.record(ti), out.record(tj),
+              out.record(box.from_image_vector(list.image[k], F)),
+              out.record(box.from_image_vector(list.image[k], tj)));
   }
 }
 
@@ -285,14 +307,23 @@ WETDEM_AVX void scalar_block(const Model& model, const Particles<double>& p, Pai
 /// with spin (v_rel = v_i - v_j + (a_i w_i + a_j w_j) x n), the laws' four-contact forms, force
 /// and torques on both particles. A block where some law asks for the one-pair path (a bridge
 /// forms or ruptures) runs on it instead, so events are recorded there, in list order.
-template <bool Skipping, class Model, class State, class Events>
+template <bool Skipping, class Model, class State, class Domain, class Events>
 WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>& p,
-                                      PairList<State>& list, const Box<double>& box, LaneStore& s,
+                                      PairList<State>& list, const Domain& box, LaneStore& s,
                                       std::size_t begin, std::size_t end, double dt, Events& events,
                                       LaneSink<Skipping> out) {
   const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
   for (std::size_t k = begin; k < end; k += 4) {
     const std::size_t m = end - k < 4 ? end - k : 4;
+    if constexpr (rotating_domain<Domain>::value) {
+      bool seam = false;
+      for (std::size_t l = 0; l < m; ++l)
+        seam |= list.image[k + l] != Domain::identity;
+      if (seam) {
+        scalar_block(model, p, list, box, k, k + m, dt, events, out);
+        continue;
+      }
+    }
     std::size_t q[4];
     for (std::size_t l = 0; l < 4; ++l)
       q[l] = l < m ? k + l : end - 1;

@@ -44,14 +44,17 @@ struct LaneForce {
 WETDEM_AVX inline __m256d lane_select(__m256d mask, __m256d a, __m256d b) {
   return _mm256_blendv_pd(b, a, mask);
 }
-/// The four doubles of a lane-state array (double[4], 32-byte aligned).
-WETDEM_AVX inline __m256d lane_load(const double* a) {
-  return _mm256_load_pd(a);
-}
 #else
 inline bool cpu_has_avx() {
   return false;
 }
 #endif
+
+/// Whether the pair kernel may take its four-pair form (where it fits and the processor runs
+/// AVX). On by default; tests turn it off to compare the two forms through whole simulations.
+inline bool& lanes_enabled() {
+  static bool on = true;
+  return on;
+}
 
 } // namespace wetdem::detail
