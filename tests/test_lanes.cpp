@@ -213,8 +213,10 @@ TEST_CASE("the four-pair kernel gives bitwise the forces of the one-pair kernel"
 
 TEST_CASE("with friction and bridges the four-pair kernel gives bitwise the one-pair results",
           "[lanes]") {
+#if WETDEM_HAS_LANES
   STATIC_REQUIRE(Wet::lanes_tangential);
   STATIC_REQUIRE(Frictional::lanes_tangential);
+#endif
   std::size_t formed = 0, ruptured = 0;
   for (unsigned seed : {5u, 6u}) {
     // mu 0.01 (nearly every contact slides) and 0.5 (most stick); with and without a taper

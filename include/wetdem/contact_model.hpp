@@ -158,7 +158,7 @@ public:
                                        (detail::has_lane_normal<Laws>::value && ...);
 
   /// True when the pair kernel may evaluate four contacts with tangential laws at once: every law
-  /// has a four-contact form (`lane_state`, `load_lane`, `store_lane`, `lanes`, optionally
+  /// has a four-contact form (`lane_state`, `load_lanes`, `store_lanes`, `lanes`, optionally
   /// `lanes_need_scalar` for contacts that must take the one-pair path, such as those with
   /// events) and none reaches across gaps.
   static constexpr bool lanes_tangential =
@@ -243,12 +243,13 @@ public:
   }
 
 #if WETDEM_HAS_LANES
-  /// Lane l of the four-contact history from one contact's history, and back.
-  static void load_lanes(lane_state& ls, int l, const state_type& s) {
-    load_impl(ls, l, s, std::index_sequence_for<Laws...>{});
+  /// The four-contact history from four contacts' histories (lane order), and back into those
+  /// of the lanes set in `mask`.
+  WETDEM_AVX static void load_lanes(lane_state& ls, const state_type* const s[4]) {
+    load_impl(ls, s, std::index_sequence_for<Laws...>{});
   }
-  static void store_lanes(const lane_state& ls, int l, state_type& s) {
-    store_impl(ls, l, s, std::index_sequence_for<Laws...>{});
+  WETDEM_AVX static void store_lanes(const lane_state& ls, state_type* const s[4], int mask) {
+    store_impl(ls, s, mask, std::index_sequence_for<Laws...>{});
   }
   /// evaluate() on four contacts: each law's four-contact form in law order.
   WETDEM_AVX void lanes(const detail::LaneContact& c, lane_state& ls, detail::LaneForce& f,
@@ -323,12 +324,23 @@ private:
 
 #if WETDEM_HAS_LANES
   template <std::size_t... I>
-  static void load_impl(lane_state& ls, int l, const state_type& s, std::index_sequence<I...>) {
-    (Laws::load_lane(std::get<I>(ls), l, std::get<I>(s)), ...);
+  WETDEM_AVX static void load_impl(lane_state& ls, const state_type* const s[4],
+                                   std::index_sequence<I...>) {
+    (Laws::load_lanes(std::get<I>(ls), std::get<I>(*s[0]), std::get<I>(*s[1]), std::get<I>(*s[2]),
+                      std::get<I>(*s[3])),
+     ...);
   }
   template <std::size_t... I>
-  static void store_impl(const lane_state& ls, int l, state_type& s, std::index_sequence<I...>) {
-    (Laws::store_lane(std::get<I>(ls), l, std::get<I>(s)), ...);
+  WETDEM_AVX static void store_impl(const lane_state& ls, state_type* const s[4], int mask,
+                                    std::index_sequence<I...>) {
+    (store_one<I>(ls, s, mask), ...);
+  }
+  template <std::size_t I>
+  WETDEM_AVX static void store_one(const lane_state& ls, state_type* const s[4], int mask) {
+    using L = std::tuple_element_t<I, std::tuple<Laws...>>;
+    typename L::state_type* own[4] = {&std::get<I>(*s[0]), &std::get<I>(*s[1]), &std::get<I>(*s[2]),
+                                      &std::get<I>(*s[3])};
+    L::store_lanes(std::get<I>(ls), own, mask);
   }
   template <std::size_t... I>
   WETDEM_AVX void lanes_impl(const detail::LaneContact& c, lane_state& ls, detail::LaneForce& f,

@@ -98,8 +98,9 @@ public:
 #if WETDEM_HAS_LANES
   /// touching() on four contacts, on the lanes where `touch` is set (the four-pair kernel).
   struct lane_state {};
-  static void load_lane(lane_state&, int, const state_type&) {}
-  static void store_lane(const lane_state&, int, state_type&) {}
+  static void load_lanes(lane_state&, const state_type&, const state_type&, const state_type&,
+                         const state_type&) {}
+  static void store_lanes(const lane_state&, state_type* const[4], int) {}
   WETDEM_AVX void lanes(const detail::LaneContact& c, lane_state&, detail::LaneForce& f,
                         __m256d touch) const {
     Lanes<double, 4> overlap, rate;

@@ -89,15 +89,23 @@ public:
   /// touching() on four contacts where `touch` is set, apart() (spring released) elsewhere: the
   /// same operations in the same order, the sliding branch taken by mask.
   struct lane_state {
-    alignas(32) double x[4], y[4], z[4];
+    __m256d x, y, z;
   };
-  static void load_lane(lane_state& ls, int l, const state_type& s) {
-    ls.x[l] = s.spring[0];
-    ls.y[l] = s.spring[1];
-    ls.z[l] = s.spring[2];
+  WETDEM_AVX static void load_lanes(lane_state& ls, const state_type& a, const state_type& b,
+                                    const state_type& c, const state_type& d) {
+    ls.x = _mm256_setr_pd(a.spring[0], b.spring[0], c.spring[0], d.spring[0]);
+    ls.y = _mm256_setr_pd(a.spring[1], b.spring[1], c.spring[1], d.spring[1]);
+    ls.z = _mm256_setr_pd(a.spring[2], b.spring[2], c.spring[2], d.spring[2]);
   }
-  static void store_lane(const lane_state& ls, int l, state_type& s) {
-    s.spring = Vec3<T>(ls.x[l], ls.y[l], ls.z[l]);
+  /// Writes back the lanes set in `mask` (bit l: lane l to *s[l]).
+  WETDEM_AVX static void store_lanes(const lane_state& ls, state_type* const s[4], int mask) {
+    alignas(32) double x[4], y[4], z[4];
+    _mm256_store_pd(x, ls.x);
+    _mm256_store_pd(y, ls.y);
+    _mm256_store_pd(z, ls.z);
+    for (int l = 0; l < 4; ++l)
+      if (mask & (1 << l))
+        s[l]->spring = Vec3<T>(x[l], y[l], z[l]);
   }
   /// The elongation that gives tangential force ft on a sliding contact: -(ft + gamma_t v_t) / k_t.
   WETDEM_AVX static __m256d spring_of(__m256d ft, __m256d vt, __m256d g, __m256d inv_k) {
@@ -110,7 +118,7 @@ public:
     const __m256d vtx = _mm256_sub_pd(c.vrel.x, _mm256_mul_pd(c.vn, c.n.x));
     const __m256d vty = _mm256_sub_pd(c.vrel.y, _mm256_mul_pd(c.vn, c.n.y));
     const __m256d vtz = _mm256_sub_pd(c.vrel.z, _mm256_mul_pd(c.vn, c.n.z));
-    __m256d sx = _mm256_load_pd(ls.x), sy = _mm256_load_pd(ls.y), sz = _mm256_load_pd(ls.z);
+    __m256d sx = ls.x, sy = ls.y, sz = ls.z;
     const __m256d along =
         _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(sx, c.n.x), _mm256_mul_pd(sy, c.n.y)),
                       _mm256_mul_pd(sz, c.n.z));
@@ -138,9 +146,9 @@ public:
       sz = lane_select(slide, spring_of(fz, vtz, g, ik), sz);
     }
     const __m256d zero = _mm256_setzero_pd();
-    _mm256_store_pd(ls.x, lane_select(touch, sx, zero));
-    _mm256_store_pd(ls.y, lane_select(touch, sy, zero));
-    _mm256_store_pd(ls.z, lane_select(touch, sz, zero));
+    ls.x = lane_select(touch, sx, zero);
+    ls.y = lane_select(touch, sy, zero);
+    ls.z = lane_select(touch, sz, zero);
     f.tangential.x = lane_select(touch, _mm256_add_pd(f.tangential.x, fx), f.tangential.x);
     f.tangential.y = lane_select(touch, _mm256_add_pd(f.tangential.y, fy), f.tangential.y);
     f.tangential.z = lane_select(touch, _mm256_add_pd(f.tangential.z, fz), f.tangential.z);

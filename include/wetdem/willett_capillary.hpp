@@ -148,19 +148,21 @@ public:
   /// touching() and apart() on four contacts that hold a bridge and neither form nor rupture one
   /// now; lanes_need_scalar() names the others (events are recorded on the one-pair path).
   struct lane_state {
-    alignas(32) double rupture[4], scale[4], f_max[4];
+    __m256d rupture, scale, f_max;
   };
-  static void load_lane(lane_state& ls, int l, const state_type& s) {
-    ls.rupture[l] = s.rupture;
-    ls.scale[l] = s.scale;
-    ls.f_max[l] = s.f_max;
+  WETDEM_AVX static void load_lanes(lane_state& ls, const state_type& a, const state_type& b,
+                                    const state_type& c, const state_type& d) {
+    ls.rupture = _mm256_setr_pd(a.rupture, b.rupture, c.rupture, d.rupture);
+    ls.scale = _mm256_setr_pd(a.scale, b.scale, c.scale, d.scale);
+    ls.f_max = _mm256_setr_pd(a.f_max, b.f_max, c.f_max, d.f_max);
   }
-  static void store_lane(const lane_state&, int, state_type&) {}
+  /// Held bridges do not change in the lanes: nothing to write back.
+  static void store_lanes(const lane_state&, state_type* const[4], int) {}
   /// Lanes that form a bridge (touching without one) or rupture it (beyond S_c), and, with a
   /// taper, every bridge across a gap.
   WETDEM_AVX __m256d lanes_need_scalar(const detail::LaneContact& c, const lane_state& ls,
                                        __m256d touch) const {
-    const __m256d rupture = _mm256_load_pd(ls.rupture);
+    const __m256d rupture = ls.rupture;
     const __m256d bonded = _mm256_cmp_pd(rupture, _mm256_setzero_pd(), _CMP_GE_OQ);
     const __m256d gap = _mm256_xor_pd(c.overlap, _mm256_set1_pd(-0.0));
     const __m256d beyond = p_.taper > T(0) ? _mm256_castsi256_pd(_mm256_set1_epi64x(-1))
@@ -170,11 +172,9 @@ public:
   }
   WETDEM_AVX void lanes(const detail::LaneContact& c, lane_state& ls, detail::LaneForce& f,
                         __m256d touch) const {
-    const __m256d one = _mm256_set1_pd(1.0), f_max = _mm256_load_pd(ls.f_max);
-    const __m256d bonded =
-        _mm256_cmp_pd(_mm256_load_pd(ls.rupture), _mm256_setzero_pd(), _CMP_GE_OQ);
-    const __m256d sn =
-        _mm256_mul_pd(_mm256_xor_pd(c.overlap, _mm256_set1_pd(-0.0)), _mm256_load_pd(ls.scale));
+    const __m256d one = _mm256_set1_pd(1.0), f_max = ls.f_max;
+    const __m256d bonded = _mm256_cmp_pd(ls.rupture, _mm256_setzero_pd(), _CMP_GE_OQ);
+    const __m256d sn = _mm256_mul_pd(_mm256_xor_pd(c.overlap, _mm256_set1_pd(-0.0)), ls.scale);
     const __m256d across = _mm256_mul_pd(
         _mm256_div_pd(
             f_max,

@@ -328,8 +328,8 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     for (std::size_t l = 0; l < 4; ++l)
       q[l] = l < m ? k + l : end - 1;
     __m256d D[4], S[4], W[4], wi[4], wj[4];
-    alignas(32) double ri[4], rj[4];
-    double keep_bonded[4];
+    double ri[4], rj[4];
+    bool bonded[4];
     for (std::size_t l = 0; l < 4; ++l) {
       const Index i = list.i[q[l]], j = list.j[q[l]];
       const __m256d xi = _mm256_load_pd(s.xr[i].a);
@@ -342,15 +342,16 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
       wj[l] = _mm256_load_pd(s.w[j].a);
       ri[l] = s.xr[i].a[3];
       rj[l] = s.xr[j].a[3];
-      keep_bonded[l] = Model::bonded(list.state[q[l]]) ? 1.0 : 0.0;
+      bonded[l] = Model::bonded(list.state[q[l]]);
     }
     const LaneVec d = lane_vec(D), dv = lane_vec(W), spin_i = lane_vec(wi), spin_j = lane_vec(wj);
     const __m256d act = _mm256_permute2f128_pd(_mm256_unpackhi_pd(S[0], S[1]),
                                                _mm256_unpackhi_pd(S[2], S[3]), 0x31);
     const __m256d d2 = lane_dot(d, d);
-    const __m256d keep =
-        _mm256_or_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(act, act), _CMP_NGE_UQ),
-                     _mm256_cmp_pd(_mm256_loadu_pd(keep_bonded), zero, _CMP_GT_OQ));
+    const __m256d keep = _mm256_or_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(act, act), _CMP_NGE_UQ),
+                                      _mm256_castsi256_pd(_mm256_setr_epi64x(
+                                          -std::int64_t(bonded[0]), -std::int64_t(bonded[1]),
+                                          -std::int64_t(bonded[2]), -std::int64_t(bonded[3]))));
     const int keep_bits = _mm256_movemask_pd(keep);
     if ((keep_bits & ((1 << m) - 1)) == 0) { // nothing touches or holds: released, as scalar
       for (std::size_t l = 0; l < m; ++l)
@@ -368,8 +369,8 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     c.n.y = _mm256_and_pd(apart, _mm256_mul_pd(d.y, inv));
     c.n.z = _mm256_blendv_pd(one, _mm256_mul_pd(d.z, inv), apart);
     c.overlap = _mm256_sub_pd(act, dist);
-    c.r_i = _mm256_load_pd(ri);
-    c.r_j = _mm256_load_pd(rj);
+    c.r_i = _mm256_setr_pd(ri[0], ri[1], ri[2], ri[3]);
+    c.r_j = _mm256_setr_pd(rj[0], rj[1], rj[2], rj[3]);
     const __m256d h = _mm256_mul_pd(half, c.overlap);
     const __m256d ai = _mm256_sub_pd(c.r_i, h), aj = _mm256_sub_pd(c.r_j, h);
     const LaneVec arm{_mm256_add_pd(_mm256_mul_pd(ai, spin_i.x), _mm256_mul_pd(aj, spin_j.x)),
@@ -381,8 +382,9 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     c.vn = lane_dot(c.vrel, c.n);
     c.dt = _mm256_set1_pd(dt);
     typename Model::lane_state ls;
-    for (std::size_t l = 0; l < 4; ++l)
-      Model::load_lanes(ls, int(l), list.state[q[l]]);
+    const typename Model::state_type* in[4] = {&list.state[q[0]], &list.state[q[1]],
+                                               &list.state[q[2]], &list.state[q[3]]};
+    Model::load_lanes(ls, in);
     const __m256d touch = _mm256_cmp_pd(c.overlap, zero, _CMP_GT_OQ);
     const int scalar_bits =
         _mm256_movemask_pd(_mm256_and_pd(keep, model.lanes_need_scalar(c, ls, touch)));
@@ -392,12 +394,13 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     }
     LaneForce f{zero, zero, {zero, zero, zero}};
     model.lanes(c, ls, f, touch);
-    for (std::size_t l = 0; l < m; ++l) {
-      if (keep_bits & (1 << l))
-        Model::store_lanes(ls, int(l), list.state[k + l]);
-      else
+    typename Model::state_type* back[4] = {&list.state[q[0]], &list.state[q[1]], &list.state[q[2]],
+                                           &list.state[q[3]]};
+    const int real = (1 << m) - 1;
+    Model::store_lanes(ls, back, keep_bits & real);
+    for (std::size_t l = 0; l < m; ++l)
+      if (!(keep_bits & (1 << l)))
         Model::release(list.state[k + l]);
-    }
     const LaneVec F{
         _mm256_and_pd(keep, _mm256_sub_pd(f.tangential.x, _mm256_mul_pd(f.normal, c.n.x))),
         _mm256_and_pd(keep, _mm256_sub_pd(f.tangential.y, _mm256_mul_pd(f.normal, c.n.y))),
