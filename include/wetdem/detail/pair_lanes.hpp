@@ -122,6 +122,65 @@ WETDEM_AVX inline Lanes<double, 4> to_lanes(__m256d x) {
   return l;
 }
 
+WETDEM_AVX inline LaneVec lane_cross(const LaneVec& a, const LaneVec& b) {
+  return {_mm256_sub_pd(_mm256_mul_pd(a.y, b.z), _mm256_mul_pd(a.z, b.y)),
+          _mm256_sub_pd(_mm256_mul_pd(a.z, b.x), _mm256_mul_pd(a.x, b.z)),
+          _mm256_sub_pd(_mm256_mul_pd(a.x, b.y), _mm256_mul_pd(a.y, b.x))};
+}
+WETDEM_AVX inline __m256d lane_dot(const LaneVec& a, const LaneVec& b) {
+  return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a.x, b.x), _mm256_mul_pd(a.y, b.y)),
+                       _mm256_mul_pd(a.z, b.z));
+}
+WETDEM_AVX inline LaneVec lane_scaled(__m256d s, const LaneVec& a) {
+  return {_mm256_mul_pd(s, a.x), _mm256_mul_pd(s, a.y), _mm256_mul_pd(s, a.z)};
+}
+/// Records r[0..3] as lanes: x, y, z (the fourth element dropped).
+WETDEM_AVX inline LaneVec lane_vec(__m256d r[4]) {
+  transpose4(r[0], r[1], r[2], r[3]);
+  return {r[0], r[1], r[2]};
+}
+/// Lanes x, y, z as records (fourth element 0).
+WETDEM_AVX inline void lane_records(const LaneVec& a, __m256d r[4]) {
+  r[0] = a.x;
+  r[1] = a.y;
+  r[2] = a.z;
+  r[3] = _mm256_setzero_pd();
+  transpose4(r[0], r[1], r[2], r[3]);
+}
+
+/// What every four-pair kernel reads first: d = (x_j + shift) - x_i, r_i + r_j and v_i - v_j of
+/// the pairs in slots q[0..3], as lanes.
+struct LanePairs {
+  LaneVec d, dv;
+  __m256d act;
+};
+template <class State>
+WETDEM_AVX WETDEM_INLINE LanePairs lane_pairs_load(const LaneStore& s, const PairList<State>& list,
+                                                   const std::size_t q[4]) {
+  __m256d D[4], S[4], W[4];
+  for (std::size_t l = 0; l < 4; ++l) {
+    const Index i = list.i[q[l]], j = list.j[q[l]];
+    const __m256d xi = _mm256_load_pd(s.xr[i].a);
+    const __m256d xj =
+        _mm256_add_pd(_mm256_load_pd(s.xr[j].a), _mm256_load_pd(s.shift[list.image[q[l]]].a));
+    D[l] = _mm256_sub_pd(xj, xi);
+    S[l] = _mm256_add_pd(xi, xj);
+    W[l] = _mm256_sub_pd(_mm256_load_pd(s.v[i].a), _mm256_load_pd(s.v[j].a));
+  }
+  const __m256d act =
+      _mm256_permute2f128_pd(_mm256_unpackhi_pd(S[0], S[1]), _mm256_unpackhi_pd(S[2], S[3]), 0x31);
+  return {lane_vec(D), lane_vec(W), act};
+}
+/// The unit normal d / |d|, or +z where the centres coincide (pair_contact's rule).
+WETDEM_AVX WETDEM_INLINE LaneVec lane_normal(const LaneVec& d, __m256d dist) {
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d inv = _mm256_div_pd(one, dist);
+  const __m256d apart = _mm256_cmp_pd(dist, _mm256_setzero_pd(), _CMP_GT_OQ);
+  return {_mm256_and_pd(apart, _mm256_mul_pd(d.x, inv)),
+          _mm256_and_pd(apart, _mm256_mul_pd(d.y, inv)),
+          _mm256_blendv_pd(one, _mm256_mul_pd(d.z, inv), apart)};
+}
+
 /// Forces on i of pairs k .. k+3 as records (F_x, F_y, F_z, 0); past `end` the last pair is
 /// repeated, so that every lane holds a real pair (its result is then not used). The same
 /// operations as pair_contribution's masked path: the normal d / |d| (or +z for coincident
@@ -131,34 +190,17 @@ template <bool Tail, class Model, class State>
 WETDEM_AVX WETDEM_INLINE void lane_forces(const Model& model, const LaneStore& s,
                                           const PairList<State>& list, std::size_t k,
                                           std::size_t end, __m256d F[4]) {
-  __m256d D[4], S[4], W[4];
-  for (std::size_t l = 0; l < 4; ++l) {
-    const std::size_t q = !Tail || k + l < end ? k + l : end - 1;
-    const Index i = list.i[q], j = list.j[q];
-    const __m256d xi = _mm256_load_pd(s.xr[i].a);
-    const __m256d xj =
-        _mm256_add_pd(_mm256_load_pd(s.xr[j].a), _mm256_load_pd(s.shift[list.image[q]].a));
-    D[l] = _mm256_sub_pd(xj, xi);
-    S[l] = _mm256_add_pd(xi, xj);
-    W[l] = _mm256_sub_pd(_mm256_load_pd(s.v[i].a), _mm256_load_pd(s.v[j].a));
-  }
-  transpose4(D[0], D[1], D[2], D[3]);
-  transpose4(W[0], W[1], W[2], W[3]);
-  const __m256d act =
-      _mm256_permute2f128_pd(_mm256_unpackhi_pd(S[0], S[1]), _mm256_unpackhi_pd(S[2], S[3]), 0x31);
-  const __m256d d2 =
-      _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(D[0], D[0]), _mm256_mul_pd(D[1], D[1])),
-                    _mm256_mul_pd(D[2], D[2]));
+  std::size_t q[4];
+  for (std::size_t l = 0; l < 4; ++l)
+    q[l] = !Tail || k + l < end ? k + l : end - 1;
+  const LanePairs g = lane_pairs_load(s, list, q);
+  const __m256d d2 = lane_dot(g.d, g.d), act = g.act;
   const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
   const __m256d on = _mm256_and_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(act, act), _CMP_LT_OQ), one);
   const __m256d dist = _mm256_sqrt_pd(d2);
-  const __m256d inv = _mm256_div_pd(one, dist);
-  const __m256d apart = _mm256_cmp_pd(dist, zero, _CMP_GT_OQ);
-  const __m256d nx = _mm256_and_pd(apart, _mm256_mul_pd(D[0], inv));
-  const __m256d ny = _mm256_and_pd(apart, _mm256_mul_pd(D[1], inv));
-  const __m256d nz = _mm256_blendv_pd(one, _mm256_mul_pd(D[2], inv), apart);
-  const __m256d vn = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(W[0], nx), _mm256_mul_pd(W[1], ny)),
-                                   _mm256_mul_pd(W[2], nz));
+  const LaneVec n = lane_normal(g.d, dist);
+  const __m256d nx = n.x, ny = n.y, nz = n.z;
+  const __m256d vn = lane_dot(g.dv, n);
   const Lanes<double, 4> fl = model.normal_force(to_lanes(_mm256_sub_pd(act, dist)), to_lanes(vn));
   const __m256d fn = _mm256_loadu_pd(fl.v);
   F[0] = _mm256_mul_pd(on, _mm256_sub_pd(zero, _mm256_mul_pd(fn, nx)));
@@ -207,32 +249,6 @@ WETDEM_AVX void lane_pairs(const Model model, LaneStore& s, const PairList<State
     for (std::size_t l = 0; k + l < end; ++l)
       add_lane<Skipping>(s, list, k + l, F[l], skip, stored);
   }
-}
-
-WETDEM_AVX inline LaneVec lane_cross(const LaneVec& a, const LaneVec& b) {
-  return {_mm256_sub_pd(_mm256_mul_pd(a.y, b.z), _mm256_mul_pd(a.z, b.y)),
-          _mm256_sub_pd(_mm256_mul_pd(a.z, b.x), _mm256_mul_pd(a.x, b.z)),
-          _mm256_sub_pd(_mm256_mul_pd(a.x, b.y), _mm256_mul_pd(a.y, b.x))};
-}
-WETDEM_AVX inline __m256d lane_dot(const LaneVec& a, const LaneVec& b) {
-  return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a.x, b.x), _mm256_mul_pd(a.y, b.y)),
-                       _mm256_mul_pd(a.z, b.z));
-}
-WETDEM_AVX inline LaneVec lane_scaled(__m256d s, const LaneVec& a) {
-  return {_mm256_mul_pd(s, a.x), _mm256_mul_pd(s, a.y), _mm256_mul_pd(s, a.z)};
-}
-/// Records r[0..3] as lanes: x, y, z (the fourth element dropped).
-WETDEM_AVX inline LaneVec lane_vec(__m256d r[4]) {
-  transpose4(r[0], r[1], r[2], r[3]);
-  return {r[0], r[1], r[2]};
-}
-/// Lanes x, y, z as records (fourth element 0).
-WETDEM_AVX inline void lane_records(const LaneVec& a, __m256d r[4]) {
-  r[0] = a.x;
-  r[1] = a.y;
-  r[2] = a.z;
-  r[3] = _mm256_setzero_pd();
-  transpose4(r[0], r[1], r[2], r[3]);
 }
 
 /// Where the tangential kernel puts a pair's contribution: added to both particles' packed
@@ -312,7 +328,7 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
                                       PairList<State>& list, const Domain& box, LaneStore& s,
                                       std::size_t begin, std::size_t end, double dt, Events& events,
                                       LaneSink<Skipping> out) {
-  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
+  const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5);
   for (std::size_t k = begin; k < end; k += 4) {
     const std::size_t m = end - k < 4 ? end - k : 4;
     if constexpr (rotating_domain<Domain>::value) {
@@ -327,26 +343,20 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     std::size_t q[4];
     for (std::size_t l = 0; l < 4; ++l)
       q[l] = l < m ? k + l : end - 1;
-    __m256d D[4], S[4], W[4], wi[4], wj[4];
+    const LanePairs g = lane_pairs_load(s, list, q);
+    __m256d wi[4], wj[4];
     double ri[4], rj[4];
     bool bonded[4];
     for (std::size_t l = 0; l < 4; ++l) {
       const Index i = list.i[q[l]], j = list.j[q[l]];
-      const __m256d xi = _mm256_load_pd(s.xr[i].a);
-      const __m256d xj =
-          _mm256_add_pd(_mm256_load_pd(s.xr[j].a), _mm256_load_pd(s.shift[list.image[q[l]]].a));
-      D[l] = _mm256_sub_pd(xj, xi);
-      S[l] = _mm256_add_pd(xi, xj);
-      W[l] = _mm256_sub_pd(_mm256_load_pd(s.v[i].a), _mm256_load_pd(s.v[j].a));
       wi[l] = _mm256_load_pd(s.w[i].a);
       wj[l] = _mm256_load_pd(s.w[j].a);
       ri[l] = s.xr[i].a[3];
       rj[l] = s.xr[j].a[3];
       bonded[l] = Model::bonded(list.state[q[l]]);
     }
-    const LaneVec d = lane_vec(D), dv = lane_vec(W), spin_i = lane_vec(wi), spin_j = lane_vec(wj);
-    const __m256d act = _mm256_permute2f128_pd(_mm256_unpackhi_pd(S[0], S[1]),
-                                               _mm256_unpackhi_pd(S[2], S[3]), 0x31);
+    const LaneVec &d = g.d, &dv = g.dv, spin_i = lane_vec(wi), spin_j = lane_vec(wj);
+    const __m256d act = g.act;
     const __m256d d2 = lane_dot(d, d);
     const __m256d keep = _mm256_or_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(act, act), _CMP_NGE_UQ),
                                       _mm256_castsi256_pd(_mm256_setr_epi64x(
@@ -363,11 +373,7 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     }
     LaneContact c;
     const __m256d dist = _mm256_sqrt_pd(d2);
-    const __m256d inv = _mm256_div_pd(one, dist);
-    const __m256d apart = _mm256_cmp_pd(dist, zero, _CMP_GT_OQ);
-    c.n.x = _mm256_and_pd(apart, _mm256_mul_pd(d.x, inv));
-    c.n.y = _mm256_and_pd(apart, _mm256_mul_pd(d.y, inv));
-    c.n.z = _mm256_blendv_pd(one, _mm256_mul_pd(d.z, inv), apart);
+    c.n = lane_normal(d, dist);
     c.overlap = _mm256_sub_pd(act, dist);
     c.r_i = _mm256_setr_pd(ri[0], ri[1], ri[2], ri[3]);
     c.r_j = _mm256_setr_pd(rj[0], rj[1], rj[2], rj[3]);
