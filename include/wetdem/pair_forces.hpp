@@ -162,8 +162,8 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   if constexpr (Model::lanes_normal)
     lane_pairs<false>(model, s, list, 0, list.size(), nullptr, nullptr);
   else
-    lane_pairs_tangential(model, p, list, box, s, 0, list.size(), dt, sink,
-                          LaneSink<false>{s, nullptr, nullptr, nullptr});
+    lane_pairs_tangential<false>(model, p, list, box, s, 0, list.size(), dt, sink, nullptr, nullptr,
+                                 nullptr);
   for (std::size_t a = 0; a < np; ++a)
     s.unpack(p, a);
 }
@@ -277,8 +277,8 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
     if constexpr (Model::lanes_normal)
       lane_pairs<true>(model, s, list, begin, end, straddles, b.force.data());
     else
-      lane_pairs_tangential(model, p, list, box, s, begin, end, dt, local,
-                            LaneSink<true>{s, straddles, b.force.data(), b.torque.data()});
+      lane_pairs_tangential<true>(model, p, list, box, s, begin, end, dt, local, straddles,
+                                  b.force.data(), b.torque.data());
 #ifdef _OPENMP
 #pragma omp barrier
 #endif

@@ -101,6 +101,37 @@ struct LaneStore {
   }
 };
 
+/// The store's arrays as raw pointers, for the kernels' loops. SIMD stores may alias anything:
+/// through the vectors themselves the compiler would read every data pointer again after each
+/// force store.
+struct LaneData {
+  const Record *xr, *v, *w, *shift;
+  Record *f, *t;
+};
+inline LaneData lane_data(LaneStore& s) {
+  return {s.xr.data(), s.v.data(), s.w.data(), s.shift, s.f.data(), s.t.data()};
+}
+
+/// One block of up to four pairs, read once from the list into locals (for the same reason):
+/// slots q, particles i and j, images. Lanes past the m real pairs repeat the last one, so that
+/// every lane holds a real pair (its result is then not used).
+struct LaneBlock {
+  std::size_t q[4];
+  Index i[4], j[4];
+  ImageCode image[4];
+};
+template <class State>
+WETDEM_INLINE LaneBlock lane_block(const PairList<State>& list, std::size_t k, std::size_t m) {
+  LaneBlock b;
+  for (std::size_t l = 0; l < 4; ++l) {
+    b.q[l] = k + (l < m ? l : m - 1);
+    b.i[l] = list.i[b.q[l]];
+    b.j[l] = list.j[b.q[l]];
+    b.image[l] = list.image[b.q[l]];
+  }
+  return b;
+}
+
 /// One scratch store per calling thread, for kernels called without one.
 inline LaneStore& lane_scratch() {
   static thread_local LaneStore store;
@@ -149,20 +180,18 @@ WETDEM_AVX inline void lane_records(const LaneVec& a, __m256d r[4]) {
 }
 
 /// What every four-pair kernel reads first: d = (x_j + shift) - x_i, r_i + r_j and v_i - v_j of
-/// the pairs in slots q[0..3], as lanes.
+/// the block's pairs, as lanes.
 struct LanePairs {
   LaneVec d, dv;
   __m256d act;
 };
-template <class State>
-WETDEM_AVX WETDEM_INLINE LanePairs lane_pairs_load(const LaneStore& s, const PairList<State>& list,
-                                                   const std::size_t q[4]) {
+WETDEM_AVX WETDEM_INLINE LanePairs lane_pairs_load(const LaneData& s, const LaneBlock& b) {
   __m256d D[4], S[4], W[4];
   for (std::size_t l = 0; l < 4; ++l) {
-    const Index i = list.i[q[l]], j = list.j[q[l]];
+    const Index i = b.i[l], j = b.j[l];
     const __m256d xi = _mm256_load_pd(s.xr[i].a);
     const __m256d xj =
-        _mm256_add_pd(_mm256_load_pd(s.xr[j].a), _mm256_load_pd(s.shift[list.image[q[l]]].a));
+        _mm256_add_pd(_mm256_load_pd(s.xr[j].a), _mm256_load_pd(s.shift[b.image[l]].a));
     D[l] = _mm256_sub_pd(xj, xi);
     S[l] = _mm256_add_pd(xi, xj);
     W[l] = _mm256_sub_pd(_mm256_load_pd(s.v[i].a), _mm256_load_pd(s.v[j].a));
@@ -178,22 +207,17 @@ WETDEM_AVX WETDEM_INLINE LaneVec lane_normal(const LaneVec& d, __m256d dist) {
   const __m256d apart = _mm256_cmp_pd(dist, _mm256_setzero_pd(), _CMP_GT_OQ);
   return {_mm256_and_pd(apart, _mm256_mul_pd(d.x, inv)),
           _mm256_and_pd(apart, _mm256_mul_pd(d.y, inv)),
-          _mm256_blendv_pd(one, _mm256_mul_pd(d.z, inv), apart)};
+          lane_select(apart, _mm256_mul_pd(d.z, inv), one)};
 }
 
-/// Forces on i of pairs k .. k+3 as records (F_x, F_y, F_z, 0); past `end` the last pair is
-/// repeated, so that every lane holds a real pair (its result is then not used). The same
+/// Forces on i of the block's pairs as records (F_x, F_y, F_z, 0). The same
 /// operations as pair_contribution's masked path: the normal d / |d| (or +z for coincident
 /// centres), overlap (r_i + r_j) - |d|, v_n = (v_i - v_j) . n, the model's normal force f, then
 /// F = on (0 - f n) with on = 1 while |d|^2 < (r_i + r_j)^2.
-template <bool Tail, class Model, class State>
-WETDEM_AVX WETDEM_INLINE void lane_forces(const Model& model, const LaneStore& s,
-                                          const PairList<State>& list, std::size_t k,
-                                          std::size_t end, __m256d F[4]) {
-  std::size_t q[4];
-  for (std::size_t l = 0; l < 4; ++l)
-    q[l] = !Tail || k + l < end ? k + l : end - 1;
-  const LanePairs g = lane_pairs_load(s, list, q);
+template <class Model>
+WETDEM_AVX WETDEM_INLINE void lane_forces(const Model& model, const LaneData& s, const LaneBlock& b,
+                                          __m256d F[4]) {
+  const LanePairs g = lane_pairs_load(s, b);
   const __m256d d2 = lane_dot(g.d, g.d), act = g.act;
   const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
   const __m256d on = _mm256_and_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(act, act), _CMP_LT_OQ), one);
@@ -210,51 +234,12 @@ WETDEM_AVX WETDEM_INLINE void lane_forces(const Model& model, const LaneStore& s
   transpose4(F[0], F[1], F[2], F[3]);
 }
 
-/// Adds pair k's force F to i and subtracts it from j, or (Skipping, for flagged particles)
-/// stores it for the straddling sums.
-template <bool Skipping, class State>
-WETDEM_AVX WETDEM_INLINE void add_lane(LaneStore& s, const PairList<State>& list, std::size_t k,
-                                       __m256d F, const std::uint8_t* skip, Vec3<double>* stored) {
-  const Index i = list.i[k], j = list.j[k];
-  const bool si = Skipping && skip[i], sj = Skipping && skip[j];
-  if (Skipping && (si || sj)) {
-    alignas(32) double out[4];
-    _mm256_store_pd(out, F);
-    stored[k] = Vec3<double>(out[0], out[1], out[2]);
-  }
-  if (!si)
-    _mm256_store_pd(s.f[i].a, _mm256_add_pd(_mm256_load_pd(s.f[i].a), F));
-  if (!sj)
-    _mm256_store_pd(s.f[j].a, _mm256_sub_pd(_mm256_load_pd(s.f[j].a), F));
-}
-
-/// Pairs [begin, end) of the list: their forces added to i and subtracted from j in list order,
-/// except, when Skipping, for particles flagged in `skip`, whose pairs' forces go to `stored[k]`
-/// instead (the threaded kernel's straddling particles). The model is taken by value so that its
-/// parameters stay in registers (the force stores cannot alias a local).
-template <bool Skipping, class Model, class State>
-WETDEM_AVX void lane_pairs(const Model model, LaneStore& s, const PairList<State>& list,
-                           std::size_t begin, std::size_t end, const std::uint8_t* skip,
-                           Vec3<double>* stored) {
-  std::size_t k = begin;
-  for (; k + 4 <= end; k += 4) {
-    __m256d F[4];
-    lane_forces<false>(model, s, list, k, end, F);
-    for (std::size_t l = 0; l < 4; ++l)
-      add_lane<Skipping>(s, list, k + l, F[l], skip, stored);
-  }
-  if (k < end) {
-    __m256d F[4];
-    lane_forces<true>(model, s, list, k, end, F);
-    for (std::size_t l = 0; k + l < end; ++l)
-      add_lane<Skipping>(s, list, k + l, F[l], skip, stored);
-  }
-}
-
-/// Where the tangential kernel puts a pair's contribution: added to both particles' packed
-/// force and torque, or, when Skipping and a particle is flagged, stored for the straddling sums.
-template <bool Skipping> struct LaneSink {
-  LaneStore& s;
+/// Where a four-pair kernel puts a pair's contribution: added to i's packed force (and with
+/// Torques, torque) and subtracted from j's, or, when Skipping and a particle is flagged, stored
+/// for the straddling sums.
+template <bool Skipping, bool Torques> struct LaneSink {
+  Record* f;
+  Record* t;
   const std::uint8_t* skip;
   Vec3<double>* force;
   Vec3<double>* torque;
@@ -264,38 +249,57 @@ template <bool Skipping> struct LaneSink {
     _mm256_store_pd(out, r);
     return Vec3<double>(out[0], out[1], out[2]);
   }
-  WETDEM_AVX static void add(Record& to, __m256d r) {
-    _mm256_store_pd(to.a, _mm256_add_pd(_mm256_load_pd(to.a), r));
+  WETDEM_AVX static __m256d record(const Vec3<double>& a) {
+    return _mm256_setr_pd(a[0], a[1], a[2], 0.0);
   }
-  WETDEM_AVX static void sub(Record& to, __m256d r) {
-    _mm256_store_pd(to.a, _mm256_sub_pd(_mm256_load_pd(to.a), r));
-  }
-  WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj) {
+  WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj) const {
     put(k, i, j, F, ti, tj, F, tj);
   }
   /// The same where j's share must be turned back from the image frame first (pairs across a
   /// wedge's seam): Fj and tj_own are that share in j's own frame; stored values stay in i's.
   WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj,
-                      __m256d Fj, __m256d tj_own) {
+                      __m256d Fj, __m256d tj_own) const {
     const bool si = Skipping && skip[i], sj = Skipping && skip[j];
     if (Skipping && (si || sj)) {
       force[k] = vec(F);
-      torque[2 * k] = vec(ti);
-      torque[2 * k + 1] = vec(tj);
+      if constexpr (Torques) {
+        torque[2 * k] = vec(ti);
+        torque[2 * k + 1] = vec(tj);
+      }
     }
     if (!si) {
-      add(s.f[i], F);
-      add(s.t[i], ti);
+      _mm256_store_pd(f[i].a, _mm256_add_pd(_mm256_load_pd(f[i].a), F));
+      if constexpr (Torques)
+        _mm256_store_pd(t[i].a, _mm256_add_pd(_mm256_load_pd(t[i].a), ti));
     }
     if (!sj) {
-      sub(s.f[j], Fj);
-      add(s.t[j], tj_own);
+      _mm256_store_pd(f[j].a, _mm256_sub_pd(_mm256_load_pd(f[j].a), Fj));
+      if constexpr (Torques)
+        _mm256_store_pd(t[j].a, _mm256_add_pd(_mm256_load_pd(t[j].a), tj_own));
     }
   }
-  WETDEM_AVX static __m256d record(const Vec3<double>& a) {
-    return _mm256_setr_pd(a[0], a[1], a[2], 0.0);
-  }
 };
+
+/// Pairs [begin, end) of the list: their forces added to i and subtracted from j in list order,
+/// except, when Skipping, for particles flagged in `skip`, whose pairs' forces go to `stored[k]`
+/// instead (the threaded kernel's straddling particles). The model is taken by value so that its
+/// parameters stay in registers (the force stores cannot alias a local).
+template <bool Skipping, class Model, class State>
+WETDEM_AVX void lane_pairs(const Model model, LaneStore& s, const PairList<State>& list,
+                           std::size_t begin, std::size_t end, const std::uint8_t* skip,
+                           Vec3<double>* stored) {
+  const LaneData data = lane_data(s);
+  const LaneSink<Skipping, false> out{data.f, data.t, skip, stored, nullptr};
+  const __m256d zero = _mm256_setzero_pd();
+  for (std::size_t k = begin; k < end; k += 4) {
+    const std::size_t m = end - k < 4 ? end - k : 4;
+    const LaneBlock b = lane_block(list, k, m);
+    __m256d F[4];
+    lane_forces(model, data, b, F);
+    for (std::size_t l = 0; l < m; ++l)
+      out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
+  }
+}
 
 // Defined in pair_forces.hpp, which includes this header.
 template <class Model, class T, class Domain, class Sink>
@@ -308,7 +312,7 @@ bool pair_contribution(const Model& model, const Particles<T>& p,
 template <bool Skipping, class Model, class State, class Domain, class Events>
 WETDEM_AVX void scalar_block(const Model& model, const Particles<double>& p, PairList<State>& list,
                              const Domain& box, std::size_t k, std::size_t end, double dt,
-                             Events& events, LaneSink<Skipping>& out) {
+                             Events& events, const LaneSink<Skipping, true>& out) {
   for (; k < end; ++k) {
     Vec3<double> F = Vec3<double>::Zero(), ti = Vec3<double>::Zero(), tj = Vec3<double>::Zero();
     const bool adds = pair_contribution(model, p, list, box, k, dt, 0.0, events, F, ti, tj);
@@ -327,7 +331,14 @@ template <bool Skipping, class Model, class State, class Domain, class Events>
 WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>& p,
                                       PairList<State>& list, const Domain& box, LaneStore& s,
                                       std::size_t begin, std::size_t end, double dt, Events& events,
-                                      LaneSink<Skipping> out) {
+                                      const std::uint8_t* skip, Vec3<double>* stored_force,
+                                      Vec3<double>* stored_torque) {
+  static_assert(!std::is_empty_v<State>, "tangential models keep per-pair history");
+  if (begin >= end)
+    return;
+  const LaneData data = lane_data(s);
+  const LaneSink<Skipping, true> out{data.f, data.t, skip, stored_force, stored_torque};
+  State* const history = &list.state[0];
   const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5);
   for (std::size_t k = begin; k < end; k += 4) {
     const std::size_t m = end - k < 4 ? end - k : 4;
@@ -340,20 +351,20 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
         continue;
       }
     }
-    std::size_t q[4];
-    for (std::size_t l = 0; l < 4; ++l)
-      q[l] = l < m ? k + l : end - 1;
-    const LanePairs g = lane_pairs_load(s, list, q);
+    const LaneBlock b = lane_block(list, k, m);
+    const LanePairs g = lane_pairs_load(data, b);
     __m256d wi[4], wj[4];
     double ri[4], rj[4];
     bool bonded[4];
+    State* st[4];
     for (std::size_t l = 0; l < 4; ++l) {
-      const Index i = list.i[q[l]], j = list.j[q[l]];
-      wi[l] = _mm256_load_pd(s.w[i].a);
-      wj[l] = _mm256_load_pd(s.w[j].a);
-      ri[l] = s.xr[i].a[3];
-      rj[l] = s.xr[j].a[3];
-      bonded[l] = Model::bonded(list.state[q[l]]);
+      const Index i = b.i[l], j = b.j[l];
+      wi[l] = _mm256_load_pd(data.w[i].a);
+      wj[l] = _mm256_load_pd(data.w[j].a);
+      ri[l] = data.xr[i].a[3];
+      rj[l] = data.xr[j].a[3];
+      st[l] = history + b.q[l];
+      bonded[l] = Model::bonded(*st[l]);
     }
     const LaneVec &d = g.d, &dv = g.dv, spin_i = lane_vec(wi), spin_j = lane_vec(wj);
     const __m256d act = g.act;
@@ -365,10 +376,10 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     const int keep_bits = _mm256_movemask_pd(keep);
     if ((keep_bits & ((1 << m) - 1)) == 0) { // nothing touches or holds: released, as scalar
       for (std::size_t l = 0; l < m; ++l)
-        Model::release(list.state[k + l]);
+        Model::release(*st[l]);
       if constexpr (Skipping)
         for (std::size_t l = 0; l < m; ++l)
-          out.put(k + l, list.i[k + l], list.j[k + l], zero, zero, zero);
+          out.put(k + l, b.i[l], b.j[l], zero, zero, zero);
       continue;
     }
     LaneContact c;
@@ -388,8 +399,7 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     c.vn = lane_dot(c.vrel, c.n);
     c.dt = _mm256_set1_pd(dt);
     typename Model::lane_state ls;
-    const typename Model::state_type* in[4] = {&list.state[q[0]], &list.state[q[1]],
-                                               &list.state[q[2]], &list.state[q[3]]};
+    const State* in[4] = {st[0], st[1], st[2], st[3]};
     Model::load_lanes(ls, in);
     const __m256d touch = _mm256_cmp_pd(c.overlap, zero, _CMP_GT_OQ);
     const int scalar_bits =
@@ -400,13 +410,11 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     }
     LaneForce f{zero, zero, {zero, zero, zero}};
     model.lanes(c, ls, f, touch);
-    typename Model::state_type* back[4] = {&list.state[q[0]], &list.state[q[1]], &list.state[q[2]],
-                                           &list.state[q[3]]};
     const int real = (1 << m) - 1;
-    Model::store_lanes(ls, back, keep_bits & real);
+    Model::store_lanes(ls, st, keep_bits & real);
     for (std::size_t l = 0; l < m; ++l)
       if (!(keep_bits & (1 << l)))
-        Model::release(list.state[k + l]);
+        Model::release(*st[l]);
     const LaneVec F{
         _mm256_and_pd(keep, _mm256_sub_pd(f.tangential.x, _mm256_mul_pd(f.normal, c.n.x))),
         _mm256_and_pd(keep, _mm256_sub_pd(f.tangential.y, _mm256_mul_pd(f.normal, c.n.y))),
@@ -420,7 +428,7 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     lane_records(Tj, Tjr);
     for (std::size_t l = 0; l < m; ++l)
       if ((keep_bits & (1 << l)) || Skipping)
-        out.put(k + l, list.i[k + l], list.j[k + l], Fr[l], Tir[l], Tjr[l]);
+        out.put(k + l, b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
   }
 }
 #endif

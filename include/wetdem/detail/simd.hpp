@@ -40,9 +40,12 @@ struct LaneForce {
   LaneVec tangential;
 };
 
-/// Lane by lane, mask ? a : b (mask lanes all ones or all zeros).
+/// Lane by lane, mask ? a : b (mask lanes all ones or all zeros). Written with bitwise
+/// operations, not blendv: GCC turns blendv into a comparison of the mask as integers, which AVX
+/// (without AVX2) has no 256-bit instruction for, and then splits it lane by lane through
+/// general registers.
 WETDEM_AVX inline __m256d lane_select(__m256d mask, __m256d a, __m256d b) {
-  return _mm256_blendv_pd(b, a, mask);
+  return _mm256_or_pd(_mm256_and_pd(mask, a), _mm256_andnot_pd(mask, b));
 }
 #else
 inline bool cpu_has_avx() {
