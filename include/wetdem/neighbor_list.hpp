@@ -291,6 +291,32 @@ private:
     }
     old_.clear();
     last_turned_ = turned_;
+    order_touching_first(p, dom);
+  }
+
+  /// Within each run of touch_chunk consecutive slots, the pairs that touch (or that a law holds
+  /// across a gap) move ahead of the others, each group in its own order. The pair kernels take
+  /// four slots at a time, and a block of four where none touches costs next to nothing, so most
+  /// of the pairs that only the skin brought in then cost nothing; the runs are short enough to
+  /// keep the cell order's locality. Deterministic: it depends only on positions and list order.
+  void order_touching_first(const Particles<T>& p, const Domain& dom) {
+    const std::size_t n = list_.size();
+    touching_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Vec3<T> d = dom.image_position(list_.image[k], p.x[list_.j[k]]) - p.x[list_.i[k]];
+      const T act = p.r[list_.i[k]] + p.r[list_.j[k]] + reach_;
+      touching_[k] = d.squaredNorm() < act * act || Model::bonded(list_.state[k]);
+    }
+    old_.swap(list_);
+    list_.clear();
+    for (std::size_t c = 0; c < n; c += touch_chunk) {
+      const std::size_t end = std::min(n, c + touch_chunk);
+      for (int pass = 0; pass < 2; ++pass)
+        for (std::size_t k = c; k < end; ++k)
+          if (bool(touching_[k]) == (pass == 0))
+            list_.push(old_.i[k], old_.j[k], old_.image[k], old_.state[k]);
+    }
+    old_.clear();
   }
 
   /// The image code of old entry k after this rebuild's wrap: a rotating domain turned i by t_i
@@ -533,6 +559,7 @@ private:
 
   static constexpr std::size_t none_ = std::numeric_limits<std::size_t>::max();
   std::vector<std::size_t> source_;
+  static constexpr std::size_t touch_chunk = 64;
   T skin_, reach_;
   std::vector<Index> order_;
   std::vector<std::int8_t> turned_, last_turned_;
@@ -541,6 +568,7 @@ private:
   std::vector<Index> ext_src_;
   std::vector<ImageCode> ext_code_;
   list_type list_, old_;
+  std::vector<std::uint8_t> touching_;
   detail::CellGrid<T> grid_;
   std::vector<PairCandidate> candidates_;
   std::vector<std::vector<PairCandidate>> parts_; // per-thread candidates of a threaded search

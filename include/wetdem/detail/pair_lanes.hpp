@@ -213,14 +213,18 @@ WETDEM_AVX WETDEM_INLINE LaneVec lane_normal(const LaneVec& d, __m256d dist) {
 /// Forces on i of the block's pairs as records (F_x, F_y, F_z, 0). The same
 /// operations as pair_contribution's masked path: the normal d / |d| (or +z for coincident
 /// centres), overlap (r_i + r_j) - |d|, v_n = (v_i - v_j) . n, the model's normal force f, then
-/// F = on (0 - f n) with on = 1 while |d|^2 < (r_i + r_j)^2.
+/// F = on (0 - f n) with on = 1 while |d|^2 < (r_i + r_j)^2. False (F left alone) when no pair
+/// of the block touches: their contributions would all be zero.
 template <class Model>
-WETDEM_AVX WETDEM_INLINE void lane_forces(const Model& model, const LaneData& s, const LaneBlock& b,
+WETDEM_AVX WETDEM_INLINE bool lane_forces(const Model& model, const LaneData& s, const LaneBlock& b,
                                           __m256d F[4]) {
   const LanePairs g = lane_pairs_load(s, b);
   const __m256d d2 = lane_dot(g.d, g.d), act = g.act;
   const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
-  const __m256d on = _mm256_and_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(act, act), _CMP_LT_OQ), one);
+  const __m256d touch = _mm256_cmp_pd(d2, _mm256_mul_pd(act, act), _CMP_LT_OQ);
+  if (_mm256_movemask_pd(touch) == 0)
+    return false;
+  const __m256d on = _mm256_and_pd(touch, one);
   const __m256d dist = _mm256_sqrt_pd(d2);
   const LaneVec n = lane_normal(g.d, dist);
   const __m256d nx = n.x, ny = n.y, nz = n.z;
@@ -232,6 +236,7 @@ WETDEM_AVX WETDEM_INLINE void lane_forces(const Model& model, const LaneData& s,
   F[2] = _mm256_mul_pd(on, _mm256_sub_pd(zero, _mm256_mul_pd(fn, nz)));
   F[3] = zero;
   transpose4(F[0], F[1], F[2], F[3]);
+  return true;
 }
 
 /// Where a four-pair kernel puts a pair's contribution: added to i's packed force (and with
@@ -251,6 +256,16 @@ template <bool Skipping, bool Torques> struct LaneSink {
   }
   WETDEM_AVX static __m256d record(const Vec3<double>& a) {
     return _mm256_setr_pd(a[0], a[1], a[2], 0.0);
+  }
+  /// A pair that adds nothing: only a straddling particle's stored contribution (zero) is due.
+  void put_none(std::size_t k, Index i, Index j) const {
+    if (!Skipping || !(skip[i] || skip[j]))
+      return;
+    force[k] = Vec3<double>::Zero();
+    if constexpr (Torques) {
+      torque[2 * k] = Vec3<double>::Zero();
+      torque[2 * k + 1] = Vec3<double>::Zero();
+    }
   }
   WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj) const {
     put(k, i, j, F, ti, tj, F, tj);
@@ -295,9 +310,13 @@ WETDEM_AVX void lane_pairs(const Model model, LaneStore& s, const PairList<State
     const std::size_t m = end - k < 4 ? end - k : 4;
     const LaneBlock b = lane_block(list, k, m);
     __m256d F[4];
-    lane_forces(model, data, b, F);
-    for (std::size_t l = 0; l < m; ++l)
-      out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
+    if (lane_forces(model, data, b, F)) {
+      for (std::size_t l = 0; l < m; ++l)
+        out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
+    } else if constexpr (Skipping) { // none touches: only the stored contributions are due
+      for (std::size_t l = 0; l < m; ++l)
+        out.put_none(k + l, b.i[l], b.j[l]);
+    }
   }
 }
 
@@ -377,9 +396,8 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     if ((keep_bits & ((1 << m) - 1)) == 0) { // nothing touches or holds: released, as scalar
       for (std::size_t l = 0; l < m; ++l)
         Model::release(*st[l]);
-      if constexpr (Skipping)
-        for (std::size_t l = 0; l < m; ++l)
-          out.put(k + l, b.i[l], b.j[l], zero, zero, zero);
+      for (std::size_t l = 0; l < m; ++l)
+        out.put_none(k + l, b.i[l], b.j[l]);
       continue;
     }
     LaneContact c;
