@@ -174,15 +174,20 @@ public:
                         __m256d touch) const {
     const __m256d one = _mm256_set1_pd(1.0), f_max = ls.f_max;
     const __m256d bonded = _mm256_cmp_pd(ls.rupture, _mm256_setzero_pd(), _CMP_GE_OQ);
-    const __m256d sn = _mm256_mul_pd(_mm256_xor_pd(c.overlap, _mm256_set1_pd(-0.0)), ls.scale);
-    const __m256d across = _mm256_mul_pd(
-        _mm256_div_pd(
-            f_max,
-            _mm256_add_pd(
-                one, _mm256_mul_pd(sn, _mm256_add_pd(_mm256_set1_pd(1.05),
-                                                     _mm256_mul_pd(_mm256_set1_pd(2.5), sn))))),
-        one);
-    const __m256d pull = detail::lane_select(touch, f_max, across);
+    __m256d pull = f_max;
+    // Bridges across a gap are few (the pair list puts touching pairs together): the division
+    // only where there is one.
+    if (_mm256_movemask_pd(_mm256_andnot_pd(touch, bonded)) != 0) {
+      const __m256d sn = _mm256_mul_pd(_mm256_xor_pd(c.overlap, _mm256_set1_pd(-0.0)), ls.scale);
+      const __m256d across = _mm256_mul_pd(
+          _mm256_div_pd(
+              f_max,
+              _mm256_add_pd(
+                  one, _mm256_mul_pd(sn, _mm256_add_pd(_mm256_set1_pd(1.05),
+                                                       _mm256_mul_pd(_mm256_set1_pd(2.5), sn))))),
+          one);
+      pull = detail::lane_select(touch, f_max, across);
+    }
     f.normal = detail::lane_select(bonded, _mm256_sub_pd(f.normal, pull), f.normal);
   }
 #endif
