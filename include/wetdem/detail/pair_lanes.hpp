@@ -183,22 +183,25 @@ WETDEM_AVX inline void lane_records(const LaneVec& a, __m256d r[4]) {
 /// the block's pairs, as lanes.
 struct LanePairs {
   LaneVec d, dv;
-  __m256d act;
+  __m256d act, r_i, r_j; ///< r_i + r_j, r_i, r_j
 };
+/// The fourth elements of records r[0..3] as lanes.
+WETDEM_AVX WETDEM_INLINE __m256d lane_fourth(const __m256d r[4]) {
+  return _mm256_permute2f128_pd(_mm256_unpackhi_pd(r[0], r[1]), _mm256_unpackhi_pd(r[2], r[3]),
+                                0x31);
+}
 WETDEM_AVX WETDEM_INLINE LanePairs lane_pairs_load(const LaneData& s, const LaneBlock& b) {
-  __m256d D[4], S[4], W[4];
+  __m256d D[4], S[4], W[4], XI[4], XJ[4];
   for (std::size_t l = 0; l < 4; ++l) {
     const Index i = b.i[l], j = b.j[l];
-    const __m256d xi = _mm256_load_pd(s.xr[i].a);
-    const __m256d xj =
-        _mm256_add_pd(_mm256_load_pd(s.xr[j].a), _mm256_load_pd(s.shift[b.image[l]].a));
-    D[l] = _mm256_sub_pd(xj, xi);
-    S[l] = _mm256_add_pd(xi, xj);
+    XI[l] = _mm256_load_pd(s.xr[i].a);
+    XJ[l] = _mm256_add_pd(_mm256_load_pd(s.xr[j].a), _mm256_load_pd(s.shift[b.image[l]].a));
+    D[l] = _mm256_sub_pd(XJ[l], XI[l]);
+    S[l] = _mm256_add_pd(XI[l], XJ[l]);
     W[l] = _mm256_sub_pd(_mm256_load_pd(s.v[i].a), _mm256_load_pd(s.v[j].a));
   }
-  const __m256d act =
-      _mm256_permute2f128_pd(_mm256_unpackhi_pd(S[0], S[1]), _mm256_unpackhi_pd(S[2], S[3]), 0x31);
-  return {lane_vec(D), lane_vec(W), act};
+  // The shifts' fourth elements are 0: XJ's are r_j exactly.
+  return {lane_vec(D), lane_vec(W), lane_fourth(S), lane_fourth(XI), lane_fourth(XJ)};
 }
 /// The unit normal d / |d|, or +z where the centres coincide (pair_contact's rule).
 WETDEM_AVX WETDEM_INLINE LaneVec lane_normal(const LaneVec& d, __m256d dist) {
@@ -373,15 +376,12 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     const LaneBlock b = lane_block(list, k, m);
     const LanePairs g = lane_pairs_load(data, b);
     __m256d wi[4], wj[4];
-    double ri[4], rj[4];
     bool bonded[4];
     State* st[4];
     for (std::size_t l = 0; l < 4; ++l) {
       const Index i = b.i[l], j = b.j[l];
       wi[l] = _mm256_load_pd(data.w[i].a);
       wj[l] = _mm256_load_pd(data.w[j].a);
-      ri[l] = data.xr[i].a[3];
-      rj[l] = data.xr[j].a[3];
       st[l] = history + b.q[l];
       bonded[l] = Model::bonded(*st[l]);
     }
@@ -404,8 +404,8 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     const __m256d dist = _mm256_sqrt_pd(d2);
     c.n = lane_normal(d, dist);
     c.overlap = _mm256_sub_pd(act, dist);
-    c.r_i = _mm256_setr_pd(ri[0], ri[1], ri[2], ri[3]);
-    c.r_j = _mm256_setr_pd(rj[0], rj[1], rj[2], rj[3]);
+    c.r_i = g.r_i;
+    c.r_j = g.r_j;
     const __m256d h = _mm256_mul_pd(half, c.overlap);
     const __m256d ai = _mm256_sub_pd(c.r_i, h), aj = _mm256_sub_pd(c.r_j, h);
     const LaneVec arm{_mm256_add_pd(_mm256_mul_pd(ai, spin_i.x), _mm256_mul_pd(aj, spin_j.x)),
