@@ -211,6 +211,32 @@ TEST_CASE("neighbour search finds exactly the brute-force pairs", "[neighbor]") 
   }
 }
 
+TEST_CASE("within each run of 64 slots the touching pairs come first", "[neighbor]") {
+  // The pair kernels skip blocks of four pairs where none touches; the list puts the touching
+  // pairs of every run of 64 slots ahead of the others (model.md, Sec. 11).
+  const Box<> box(V3(0.0, 0.0, 0.0), V3(12e-3, 12e-3, 8e-3), true, true);
+  std::mt19937_64 rng(77);
+  Particles<> p;
+  add_cloud(p, rng, 1500, V3(0.0, 0.0, 0.0), V3(12e-3, 12e-3, 8e-3), 0.5e-3);
+  NeighborList<Dry> nl(0.2e-3);
+  nl.rebuild(p, box);
+  const auto& list = nl.pairs();
+  std::size_t mixed_runs = 0, misplaced = 0;
+  for (std::size_t c = 0; c < list.size(); c += 64) {
+    bool seen_apart = false, seen_touching = false;
+    for (std::size_t k = c; k < std::min(list.size(), c + 64); ++k) {
+      const double act = p.r[list.i[k]] + p.r[list.j[k]];
+      const bool touching = min_image(p, box, list.i[k], list.j[k]).squaredNorm() < act * act;
+      misplaced += touching && seen_apart;
+      seen_apart |= !touching;
+      seen_touching |= touching;
+    }
+    mixed_runs += seen_apart && seen_touching;
+  }
+  CHECK(misplaced == 0);
+  CHECK(mixed_runs > list.size() / 128); // the cloud has both kinds throughout
+}
+
 TEST_CASE("pair list and forces do not depend on the storage order", "[neighbor]") {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
