@@ -47,6 +47,12 @@ bool same_bits(double a, double b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
+/// The same bits, or both NaN (a NaN's sign and payload differ between a constant the compiler
+/// folded and one computed at run time, and mean nothing).
+bool same_value(double a, double b) {
+  return (std::isnan(a) && std::isnan(b)) || same_bits(a, b);
+}
+
 bool same_bits(const std::vector<Vec3<double>>& a, const std::vector<Vec3<double>>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
 }
@@ -298,12 +304,12 @@ TEST_CASE("lanes compute lane by lane what doubles compute", "[lanes]") {
   const Lanes<double, 4> sum = la + lb, diff = la - lb, prod = 2.0 * la * lb, quot = la / lb,
                          neg = -la, mx = lane_max(la, lb);
   for (int l = 0; l < 4; ++l) {
-    CHECK(same_bits(mx.v[l], std::max(a[l], b[l]))); // NaN and -0 as std::max has them
-    CHECK(same_bits(sum.v[l], a[l] + b[l]));
-    CHECK(same_bits(diff.v[l], a[l] - b[l]));
-    CHECK(same_bits(prod.v[l], 2.0 * a[l] * b[l]));
-    CHECK(same_bits(quot.v[l], a[l] / b[l]));
-    CHECK(same_bits(neg.v[l], -a[l]));
+    CHECK(same_value(mx.v[l], std::max(a[l], b[l]))); // NaN and -0 as std::max has them
+    CHECK(same_value(sum.v[l], a[l] + b[l]));
+    CHECK(same_value(diff.v[l], a[l] - b[l]));
+    CHECK(same_value(prod.v[l], 2.0 * a[l] * b[l]));
+    CHECK(same_value(quot.v[l], a[l] / b[l]));
+    CHECK(same_value(neg.v[l], -a[l]));
   }
   // The law on lanes: f_n = k delta + gamma_n d(delta)/dt lane by lane, clamped when asked.
   LinearViscoelastic<>::Params par;

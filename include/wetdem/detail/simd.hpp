@@ -6,6 +6,8 @@
 /// cpu_has_avx() said yes; no FMA, so every lane rounds exactly as the scalar code does), and the
 /// contact and force of four contacts, one lane each.
 
+#include <atomic>
+
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(WETDEM_NO_LANES)
 #define WETDEM_HAS_LANES 1
 #include <immintrin.h>
@@ -55,8 +57,10 @@ inline bool cpu_has_avx() {
 
 /// Whether the pair kernel may take its four-pair form (where it fits and the processor runs
 /// AVX). On by default; tests turn it off to compare the two forms through whole simulations.
-inline bool& lanes_enabled() {
-  static bool on = true;
+/// Atomic, so that flipping it while another thread evaluates is no data race (that evaluation
+/// takes either form; both give the same bits).
+inline std::atomic<bool>& lanes_enabled() {
+  static std::atomic<bool> on{true};
   return on;
 }
 
