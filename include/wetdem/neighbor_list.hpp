@@ -298,7 +298,8 @@ private:
   /// across a gap) move ahead of the others, each group in its own order. The pair kernels take
   /// four slots at a time, and a block of four where none touches costs next to nothing, so most
   /// of the pairs that only the skin brought in then cost nothing; the runs are short enough to
-  /// keep the cell order's locality. Deterministic: it depends only on positions and list order.
+  /// keep the cell order's locality. Depends only on positions, radii, history and the list's own
+  /// order, never on storage order or thread count.
   void order_touching_first(const Particles<T>& p, const Domain& dom) {
     const std::size_t n = list_.size();
     touching_.resize(n);
