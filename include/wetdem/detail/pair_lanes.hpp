@@ -394,10 +394,10 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
                                           -std::int64_t(bonded[2]), -std::int64_t(bonded[3]))));
     const int keep_bits = _mm256_movemask_pd(keep);
     if ((keep_bits & ((1 << m) - 1)) == 0) { // nothing touches or holds: released, as scalar
-      for (std::size_t l = 0; l < m; ++l)
+      for (std::size_t l = 0; l < m; ++l) {
         Model::release(*st[l]);
-      for (std::size_t l = 0; l < m; ++l)
         out.put_none(k + l, b.i[l], b.j[l]);
+      }
       continue;
     }
     LaneContact c;
@@ -417,8 +417,7 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     c.vn = lane_dot(c.vrel, c.n);
     c.dt = _mm256_set1_pd(dt);
     typename Model::lane_state ls;
-    const State* in[4] = {st[0], st[1], st[2], st[3]};
-    Model::load_lanes(ls, in);
+    Model::load_lanes(ls, st);
     const __m256d touch = _mm256_cmp_pd(c.overlap, zero, _CMP_GT_OQ);
     const int scalar_bits =
         _mm256_movemask_pd(_mm256_and_pd(keep, model.lanes_need_scalar(c, ls, touch)));
