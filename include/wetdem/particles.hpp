@@ -103,27 +103,24 @@ public:
 
   /// Sets every force to gravity (m g on free particles, nothing on others) and every torque to 0.
   /// Written on raw arrays with gravity's components in locals: through the vectors the compiler
-  /// must assume that each store may change gravity or the arrays' pointers (a third slower).
+  /// must assume that each store may change gravity or the arrays' pointers (about 20 % slower).
   void reset_forces(const vec& gravity, int threads = 1) {
-    static_assert(sizeof(vec) == 3 * sizeof(T), "a vector is three contiguous scalars");
     const std::size_t n = size();
-    if (n == 0)
-      return;
     const T gx = gravity[0], gy = gravity[1], gz = gravity[2];
     const T* const mass = m.data();
     const T* const inv = inv_m.data();
-    T* const force = f[0].data();
-    T* const turn = torque[0].data();
+    vec* const force = f.data();
+    vec* const turn = torque.data();
     [[maybe_unused]] const int nt = detail::usable_threads(threads);
     WETDEM_PARALLEL_FOR(nt)
     for (std::size_t i = 0; i < n; ++i) {
       const bool moves = inv[i] > T(0);
-      force[3 * i] = moves ? mass[i] * gx : T(0);
-      force[3 * i + 1] = moves ? mass[i] * gy : T(0);
-      force[3 * i + 2] = moves ? mass[i] * gz : T(0);
-      turn[3 * i] = T(0);
-      turn[3 * i + 1] = T(0);
-      turn[3 * i + 2] = T(0);
+      force[i][0] = moves ? mass[i] * gx : T(0);
+      force[i][1] = moves ? mass[i] * gy : T(0);
+      force[i][2] = moves ? mass[i] * gz : T(0);
+      turn[i][0] = T(0);
+      turn[i][1] = T(0);
+      turn[i][2] = T(0);
     }
   }
 
