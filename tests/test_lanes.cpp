@@ -293,6 +293,15 @@ TEST_CASE("whole wet runs are bitwise the same with and without the four-pair ke
   same_run_both_ways(Wedge<>(pi<double> / 6)); // the cluster crosses the seam
 }
 
+TEST_CASE("a gravity component of -0 leaves no -0 in the forces", "[lanes]") {
+  Particles<> p;
+  p.add(Vec3<double>::Zero(), 1e-3, 2000.0);
+  p.reset_forces(Vec3<double>(-0.0, 0.0, -9.81));
+  // A sum that starts from -0 would turn into +0 when a kernel adds a zero contribution and stay
+  // -0 when another kernel skips it: forces would then depend on the kernel and thread count.
+  CHECK_FALSE(std::signbit(p.f[0][0]));
+}
+
 TEST_CASE("lanes compute lane by lane what doubles compute", "[lanes]") {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double a[4] = {1.5, -2.0, -0.0, nan}, b[4] = {0.25, 3.0, 0.0, 1.0};

@@ -106,7 +106,11 @@ public:
   /// must assume that each store may change gravity or the arrays' pointers (about 20 % slower).
   void reset_forces(const vec& gravity, int threads = 1) {
     const std::size_t n = size();
-    const T gx = gravity[0], gy = gravity[1], gz = gravity[2];
+    // + 0 turns a -0 component into +0: every force sum then starts from +0 or a nonzero value
+    // and is never -0, so adding a zero contribution leaves it bitwise unchanged (the threaded
+    // kernels add the zeros of straddling particles' pairs that add nothing, the serial one
+    // skips them).
+    const T gx = gravity[0] + T(0), gy = gravity[1] + T(0), gz = gravity[2] + T(0);
     const T* const mass = m.data();
     const T* const inv = inv_m.data();
     vec* const force = f.data();
