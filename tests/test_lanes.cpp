@@ -311,9 +311,10 @@ TEST_CASE("lanes compute lane by lane what doubles compute", "[lanes]") {
     lb.v[l] = b[l];
   }
   const Lanes<double, 4> sum = la + lb, diff = la - lb, prod = 2.0 * la * lb, quot = la / lb,
-                         neg = -la, mx = lane_max(la, lb);
+                         neg = -la, mx = lane_max(la, lb), xm = lane_max(lb, la);
   for (int l = 0; l < 4; ++l) {
     CHECK(same_value(mx.v[l], std::max(a[l], b[l]))); // NaN and -0 as std::max has them
+    CHECK(same_value(xm.v[l], std::max(b[l], a[l]))); // (the first argument wins ties)
     CHECK(same_value(sum.v[l], a[l] + b[l]));
     CHECK(same_value(diff.v[l], a[l] - b[l]));
     CHECK(same_value(prod.v[l], 2.0 * a[l] * b[l]));

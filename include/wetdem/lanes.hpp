@@ -15,6 +15,10 @@
 
 #include "config.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace wetdem {
 
 template <class T, int N> struct Lanes {
@@ -60,6 +64,23 @@ template <class T, int N> WETDEM_INLINE Lanes<T, N> operator-(const Lanes<T, N>&
 template <class T> WETDEM_INLINE T lane_max(const T& a, const T& b) {
   return std::max(a, b);
 }
+#if defined(__SSE2__)
+/// The same for doubles, two at a time with SSE2 (every x86-64 processor has it): maxpd(b, a)
+/// is (b > a) ? b : a, which is (a < b) ? b : a exactly, NaN and signed zeros included. Written
+/// as the comparison, GCC 12 makes a branch per lane of it inside the four-pair kernel (the dry
+/// kernel with the clamp 7 % slower).
+template <int N>
+WETDEM_INLINE Lanes<double, N> lane_max(const Lanes<double, N>& a, const Lanes<double, N>& b) {
+  Lanes<double, N> r;
+  int l = 0;
+  for (; l + 2 <= N; l += 2)
+    _mm_storeu_pd(r.v + l, _mm_max_pd(_mm_loadu_pd(b.v + l), _mm_loadu_pd(a.v + l)));
+  if (l < N) // an odd count's last lane
+    r.v[l] = (a.v[l] < b.v[l]) ? b.v[l] : a.v[l];
+  return r;
+}
+#endif
+
 template <class T, int N>
 WETDEM_INLINE Lanes<T, N> lane_max(const Lanes<T, N>& a, const Lanes<T, N>& b) {
   Lanes<T, N> r;
