@@ -321,6 +321,15 @@ TEST_CASE("lanes compute lane by lane what doubles compute", "[lanes]") {
     CHECK(same_value(quot.v[l], a[l] / b[l]));
     CHECK(same_value(neg.v[l], -a[l]));
   }
+  // An odd lane count (the last lane outside the pairs of two).
+  Lanes<double, 3> a3, b3;
+  for (int l = 0; l < 3; ++l) {
+    a3.v[l] = a[l + 1];
+    b3.v[l] = b[l + 1];
+  }
+  const Lanes<double, 3> m3 = lane_max(a3, b3);
+  for (int l = 0; l < 3; ++l)
+    CHECK(same_value(m3.v[l], std::max(a[l + 1], b[l + 1])));
   // The law on lanes: f_n = k delta + gamma_n d(delta)/dt lane by lane, clamped when asked.
   LinearViscoelastic<>::Params par;
   par.stiffness = 100.0;
