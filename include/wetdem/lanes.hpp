@@ -76,7 +76,7 @@ WETDEM_INLINE Lanes<double, N> lane_max(const Lanes<double, N>& a, const Lanes<d
   for (; l + 2 <= N; l += 2)
     _mm_storeu_pd(r.v + l, _mm_max_pd(_mm_loadu_pd(b.v + l), _mm_loadu_pd(a.v + l)));
   if (l < N) // an odd count's last lane
-    r.v[l] = (a.v[l] < b.v[l]) ? b.v[l] : a.v[l];
+    r.v[l] = lane_max(a.v[l], b.v[l]);
   return r;
 }
 #endif

@@ -303,7 +303,9 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 /// the serial kernel: forces, torques, contact history and the order of events are bitwise the
 /// same for any thread count; with one thread (or without OpenMP) it is the serial kernel. (A
 /// zero contribution leaves a sum unchanged bit for bit: sums start from +0 or a nonzero value
-/// and so are never -0, the one value that adding +0 would change.)
+/// and so are never -0, the one value that adding +0 would change. Particles::reset_forces
+/// guarantees that start for any gravity; forces a user sets by hand before the kernel should
+/// not be -0 either.)
 template <class Model, class T, class Domain, class Sink>
 void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom_in, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
