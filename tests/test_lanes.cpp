@@ -78,17 +78,21 @@ std::size_t check_kernels(const Dry& model, unsigned seed) {
   for (const auto& f : one_pair)
     REQUIRE(std::isfinite(f.norm()));
 
-  s.p.reset_forces(g);
-  evaluate_pairs(model, s.p, list, s.box, 1e-5, none);
-  CHECK(same_bits(s.p.f, one_pair));
-
-  PairForceBuffers<double, NoEvents> buffers;
-  for (int threads : {2, 3}) {
+  for (bool wide : {true, false}) { // eight pairs per block where AVX-512 runs, and four
+    detail::wide_lanes_enabled() = wide;
     s.p.reset_forces(g);
-    evaluate_pairs(model, s.p, nl, s.box, 1e-5, none, buffers, threads);
+    evaluate_pairs(model, s.p, list, s.box, 1e-5, none);
     CHECK(same_bits(s.p.f, one_pair));
+
+    PairForceBuffers<double, NoEvents> buffers;
+    for (int threads : {2, 3}) {
+      s.p.reset_forces(g);
+      evaluate_pairs(model, s.p, nl, s.box, 1e-5, none, buffers, threads);
+      CHECK(same_bits(s.p.f, one_pair));
+    }
   }
-  return list.size() % 4;
+  detail::wide_lanes_enabled() = true;
+  return list.size() % 8;
 }
 
 using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
@@ -175,20 +179,24 @@ template <class Model> Outcome<Model> check_tangential(const Model& model, unsig
   for (std::size_t a = 0; a < s.p.size(); ++a)
     REQUIRE(std::isfinite(s.p.f[a].norm() + s.p.torque[a].norm()));
 
-  nl = seeded;
-  ev.clear();
-  s.p.reset_forces(g);
-  evaluate_pairs(model, s.p, nl.pairs(), s.box, 1e-5, ev);
-  CHECK(same(outcome<Model>(s, nl.pairs(), ev), one_pair));
-
-  PairForceBuffers<double, EventsOf<Model>> buffers;
-  for (int threads : {2, 3}) {
+  for (bool wide : {true, false}) { // eight pairs per block where AVX-512 runs, and four
+    detail::wide_lanes_enabled() = wide;
     nl = seeded;
     ev.clear();
     s.p.reset_forces(g);
-    evaluate_pairs(model, s.p, nl, s.box, 1e-5, ev, buffers, threads);
+    evaluate_pairs(model, s.p, nl.pairs(), s.box, 1e-5, ev);
     CHECK(same(outcome<Model>(s, nl.pairs(), ev), one_pair));
+
+    PairForceBuffers<double, EventsOf<Model>> buffers;
+    for (int threads : {2, 3}) {
+      nl = seeded;
+      ev.clear();
+      s.p.reset_forces(g);
+      evaluate_pairs(model, s.p, nl, s.box, 1e-5, ev, buffers, threads);
+      CHECK(same(outcome<Model>(s, nl.pairs(), ev), one_pair));
+    }
   }
+  detail::wide_lanes_enabled() = true;
   return one_pair;
 }
 
@@ -203,6 +211,15 @@ TEST_CASE("the dry frictionless model takes the four-pair kernel; others do not"
   if (!detail::cpu_has_avx())
     WARN("this processor has no AVX: only the one-pair kernel runs here");
   CHECK(detail::uses_lane_kernel<Dry, double, Box<>>() == detail::cpu_has_avx());
+#if WETDEM_HAS_LANES512
+  STATIC_REQUIRE(Dry::lanes8_normal);
+  STATIC_REQUIRE(ContactModel<LinearViscoelastic<>, SlidingFriction<>>::lanes8_tangential);
+  STATIC_REQUIRE(
+      ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>::lanes8_tangential);
+  if (!detail::cpu_has_avx512())
+    WARN("this processor has no AVX-512: the eight-pair kernel does not run here");
+  CHECK(detail::uses_lanes8<Dry>() == detail::cpu_has_avx512());
+#endif
 }
 
 TEST_CASE("the four-pair kernel gives bitwise the forces of the one-pair kernel", "[lanes]") {
@@ -268,22 +285,28 @@ Simulation<Wet, Domain, WallTypes<>, LiquidMigration<>> orbiting(const Domain& d
   return sim;
 }
 
+/// Three runs: eight-pair blocks where AVX-512 runs, four-pair blocks, and the one-pair kernel.
 template <class Domain> void same_run_both_ways(const Domain& dom) {
-  auto with = orbiting(dom), without = orbiting(dom);
+  auto wide = orbiting(dom), with = orbiting(dom), without = orbiting(dom);
   std::size_t events = 0;
   for (int step = 0; step < 1500; ++step) {
     detail::lanes_enabled() = true;
+    wide.step();
+    detail::wide_lanes_enabled() = false;
     with.step();
+    detail::wide_lanes_enabled() = true;
     detail::lanes_enabled() = false;
     without.step();
     events += with.pair_events().size();
   }
   detail::lanes_enabled() = true;
   CHECK(events > 0);
-  CHECK(same_bits(with.particles().x, without.particles().x));
-  CHECK(same_bits(with.particles().v, without.particles().v));
-  CHECK(same_bits(with.particles().w, without.particles().w));
-  CHECK(with.liquid().film == without.liquid().film);
+  for (const auto* run : {&wide, &with}) {
+    CHECK(same_bits(run->particles().x, without.particles().x));
+    CHECK(same_bits(run->particles().v, without.particles().v));
+    CHECK(same_bits(run->particles().w, without.particles().w));
+    CHECK(run->liquid().film == without.liquid().film);
+  }
 }
 
 } // namespace

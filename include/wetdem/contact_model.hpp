@@ -27,6 +27,7 @@
 /// empty state that contact lists do not store at all.
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <tuple>
 #include <type_traits>
@@ -113,6 +114,36 @@ struct has_lane_check<
 template <class L> struct has_lanes : std::false_type {};
 #endif
 
+template <class L, class = void> struct lane_state8_of {
+  struct type {};
+};
+template <class L> struct lane_state8_of<L, std::void_t<typename L::lane_state8>> {
+  using type = typename L::lane_state8;
+};
+#if WETDEM_HAS_LANES512
+template <class L, class = void> struct has_lanes8 : std::false_type {};
+template <class L>
+struct has_lanes8<L,
+                  std::void_t<decltype(std::declval<const L&>().lanes8(
+                      std::declval<const LaneContact8&>(), std::declval<typename L::lane_state8&>(),
+                      std::declval<LaneForce8&>(), Mask8(0)))>> : std::true_type {};
+template <class L, class = void> struct has_lane_check8 : std::false_type {};
+template <class L>
+struct has_lane_check8<L, std::void_t<decltype(void(std::declval<const L&>().lanes_need_scalar8(
+                              std::declval<const LaneContact8&>(),
+                              std::declval<const typename L::lane_state8&>(), Mask8(0))))>>
+    : std::true_type {};
+template <class L, class = void> struct has_lane_normal8 : std::false_type {};
+template <class L>
+struct has_lane_normal8<L, std::void_t<decltype(std::declval<const L&>().normal_force(
+                               std::declval<const Lanes<typename L::scalar, 8>&>(),
+                               std::declval<const Lanes<typename L::scalar, 8>&>()))>>
+    : std::true_type {};
+#else
+template <class L> struct has_lanes8 : std::false_type {};
+template <class L> struct has_lane_normal8 : std::false_type {};
+#endif
+
 template <class First, class...> struct first_of { using type = First; };
 
 template <class L, class... Ls> struct index_of;
@@ -165,6 +196,13 @@ public:
       has_tangential && !has_reach && (detail::has_lanes<Laws>::value && ...);
   /// The four-contact history of the laws (their lane_state, in law order).
   using lane_state = std::tuple<typename detail::lane_state_of<Laws>::type...>;
+  /// The same eight contacts at a time in AVX-512 registers, where every law also has an
+  /// eight-contact form (lane_state8, load_lanes8, store_lanes8, lanes8, lanes_need_scalar8).
+  static constexpr bool lanes8_normal =
+      lanes_normal && (detail::has_lane_normal8<Laws>::value && ...);
+  static constexpr bool lanes8_tangential =
+      lanes_tangential && (detail::has_lanes8<Laws>::value && ...);
+  using lane_state8 = std::tuple<typename detail::lane_state8_of<Laws>::type...>;
 
   ContactModel() = default;
   explicit ContactModel(Laws... laws) : laws_(std::move(laws)...) {}
@@ -260,6 +298,25 @@ public:
   WETDEM_AVX __m256d lanes_need_scalar(const detail::LaneContact& c, const lane_state& ls,
                                        __m256d touch) const {
     return check_impl(c, ls, touch, std::index_sequence_for<Laws...>{});
+  }
+#endif
+
+#if WETDEM_HAS_LANES512
+  /// load_lanes, store_lanes, lanes and lanes_need_scalar on eight contacts (no lambdas: they
+  /// would not inherit the AVX-512 target, and the laws' forms would stay calls).
+  WETDEM_AVX512 static void load_lanes8(lane_state8& ls, state_type* const s[8]) {
+    load8_impl(ls, s, std::index_sequence_for<Laws...>{});
+  }
+  WETDEM_AVX512 static void store_lanes8(const lane_state8& ls, state_type* const s[8], int mask) {
+    store8_impl(ls, s, mask, std::index_sequence_for<Laws...>{});
+  }
+  WETDEM_AVX512 void lanes8(const detail::LaneContact8& c, lane_state8& ls, detail::LaneForce8& f,
+                            detail::Mask8 touch) const {
+    lanes8_impl(c, ls, f, touch, std::index_sequence_for<Laws...>{});
+  }
+  WETDEM_AVX512 detail::Mask8 lanes_need_scalar8(const detail::LaneContact8& c,
+                                                 const lane_state8& ls, detail::Mask8 touch) const {
+    return check8_impl(c, ls, touch, std::index_sequence_for<Laws...>{});
   }
 #endif
 
@@ -362,6 +419,48 @@ private:
     __m256d any = _mm256_setzero_pd();
     ((any = _mm256_or_pd(any, check_one<I>(c, ls, touch))), ...);
     return any;
+  }
+#endif
+
+#if WETDEM_HAS_LANES512
+  /// Law I's part of eight contacts' histories.
+  template <std::size_t I, class S> WETDEM_INLINE static auto own8(S* const s[8]) {
+    using St = std::conditional_t<std::is_const_v<S>, const std::tuple_element_t<I, state_type>,
+                                  std::tuple_element_t<I, state_type>>;
+    std::array<St*, 8> own;
+    for (int l = 0; l < 8; ++l)
+      own[l] = &std::get<I>(*s[l]);
+    return own;
+  }
+  template <std::size_t... I>
+  WETDEM_AVX512 static void load8_impl(lane_state8& ls, state_type* const s[8],
+                                       std::index_sequence<I...>) {
+    (Laws::load_lanes8(std::get<I>(ls), own8<I, const state_type>(s).data()), ...);
+  }
+  template <std::size_t... I>
+  WETDEM_AVX512 static void store8_impl(const lane_state8& ls, state_type* const s[8], int mask,
+                                        std::index_sequence<I...>) {
+    (Laws::store_lanes8(std::get<I>(ls), own8<I, state_type>(s).data(), mask), ...);
+  }
+  template <std::size_t... I>
+  WETDEM_AVX512 void lanes8_impl(const detail::LaneContact8& c, lane_state8& ls,
+                                 detail::LaneForce8& f, detail::Mask8 touch,
+                                 std::index_sequence<I...>) const {
+    (std::get<I>(laws_).lanes8(c, std::get<I>(ls), f, touch), ...);
+  }
+  template <std::size_t I>
+  WETDEM_AVX512 int check8_one(const detail::LaneContact8& c, const lane_state8& ls,
+                               detail::Mask8 touch) const {
+    using L = std::tuple_element_t<I, std::tuple<Laws...>>;
+    if constexpr (detail::has_lane_check8<L>::value)
+      return std::get<I>(laws_).lanes_need_scalar8(c, std::get<I>(ls), touch);
+    else
+      return 0;
+  }
+  template <std::size_t... I>
+  WETDEM_AVX512 detail::Mask8 check8_impl(const detail::LaneContact8& c, const lane_state8& ls,
+                                          detail::Mask8 touch, std::index_sequence<I...>) const {
+    return detail::Mask8((check8_one<I>(c, ls, touch) | ... | 0));
   }
 #endif
 

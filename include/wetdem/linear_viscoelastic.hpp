@@ -111,6 +111,21 @@ public:
     f.repulsive = detail::lane_select(touch, _mm256_add_pd(f.repulsive, fn), f.repulsive);
   }
 #endif
+#if WETDEM_HAS_LANES512
+  /// The same on eight contacts (the eight-pair kernel).
+  struct lane_state8 {};
+  static void load_lanes8(lane_state8&, const state_type* const[8]) {}
+  static void store_lanes8(const lane_state8&, state_type* const[8], int) {}
+  WETDEM_AVX512 void lanes8(const detail::LaneContact8& c, lane_state8&, detail::LaneForce8& f,
+                            detail::Mask8 touch) const {
+    Lanes<double, 8> overlap, rate;
+    _mm512_storeu_pd(overlap.v, c.overlap);
+    _mm512_storeu_pd(rate.v, c.vn);
+    const detail::Lane8 fn = _mm512_loadu_pd(normal_force(overlap, rate).v);
+    f.normal = detail::lane_select(touch, f.normal + fn, f.normal);
+    f.repulsive = detail::lane_select(touch, f.repulsive + fn, f.repulsive);
+  }
+#endif
 
   /// Elastic energy stored in one contact of overlap delta.
   T elastic_energy(T overlap) const {

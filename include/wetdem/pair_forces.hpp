@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "contact.hpp"
-#include "detail/pair_lanes.hpp"
+#include "detail/pair_lanes8.hpp"
 #include "detail/parallel.hpp"
 #include "neighbor_list.hpp"
 #include "particles.hpp"
@@ -159,11 +159,7 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   s.resize(np, Model::has_tangential);
   s.set_shifts(box);
   s.pack(p, 0, np);
-  if constexpr (Model::lanes_normal)
-    lane_pairs<false>(model, s, list, 0, list.size(), nullptr, nullptr);
-  else
-    lane_pairs_tangential<false>(model, p, list, box, s, 0, list.size(), dt, sink, nullptr, nullptr,
-                                 nullptr);
+  lane_kernel<false>(model, p, list, box, s, 0, list.size(), dt, sink, nullptr, nullptr, nullptr);
   for (std::size_t a = 0; a < np; ++a)
     s.unpack(p, a);
 }
@@ -274,11 +270,8 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 #pragma omp barrier
 #endif
     const std::size_t begin = inc.bounds()[std::size_t(t)], end = inc.bounds()[std::size_t(t) + 1];
-    if constexpr (Model::lanes_normal)
-      lane_pairs<true>(model, s, list, begin, end, straddles, b.force.data());
-    else
-      lane_pairs_tangential<true>(model, p, list, box, s, begin, end, dt, local, straddles,
-                                  b.force.data(), b.torque.data());
+    lane_kernel<true>(model, p, list, box, s, begin, end, dt, local, straddles, b.force.data(),
+                      Model::has_tangential ? b.torque.data() : nullptr);
 #ifdef _OPENMP
 #pragma omp barrier
 #endif

@@ -154,6 +154,58 @@ public:
     f.tangential.z = lane_select(touch, _mm256_add_pd(f.tangential.z, fz), f.tangential.z);
   }
 #endif
+#if WETDEM_HAS_LANES512
+  /// The same on eight contacts (the eight-pair kernel), operation for operation.
+  struct lane_state8 {
+    detail::Lane8 x, y, z;
+  };
+  WETDEM_AVX512 static void load_lanes8(lane_state8& ls, const state_type* const s[8]) {
+    ls.x = detail::lanes_from([&](int l) { return s[l]->spring[0]; });
+    ls.y = detail::lanes_from([&](int l) { return s[l]->spring[1]; });
+    ls.z = detail::lanes_from([&](int l) { return s[l]->spring[2]; });
+  }
+  WETDEM_AVX512 static void store_lanes8(const lane_state8& ls, state_type* const s[8], int mask) {
+    for (int l = 0; l < 8; ++l)
+      if (mask & (1 << l))
+        s[l]->spring = Vec3<T>(ls.x[l], ls.y[l], ls.z[l]);
+  }
+  WETDEM_AVX512 void lanes8(const detail::LaneContact8& c, lane_state8& ls, detail::LaneForce8& f,
+                            detail::Mask8 touch) const {
+    using detail::Lane8;
+    using detail::lane_select;
+    const Lane8 vtx = c.vrel.x - c.vn * c.n.x;
+    const Lane8 vty = c.vrel.y - c.vn * c.n.y;
+    const Lane8 vtz = c.vrel.z - c.vn * c.n.z;
+    Lane8 sx = ls.x, sy = ls.y, sz = ls.z;
+    const Lane8 along = (sx * c.n.x + sy * c.n.y) + sz * c.n.z;
+    sx = (sx - along * c.n.x) + vtx * c.dt;
+    sy = (sy - along * c.n.y) + vty * c.dt;
+    sz = (sz - along * c.n.z) + vtz * c.dt;
+    const Lane8 mk = detail::lane8(-p_.stiffness), g = detail::lane8(p_.damping);
+    Lane8 fx = mk * sx - g * vtx, fy = mk * sy - g * vty, fz = mk * sz - g * vtz;
+    const Lane8 load = p_.cap == CoulombCap::repulsive ? f.repulsive : f.normal;
+    const Lane8 limit = detail::lane8(p_.friction) * detail::lane_max0(load);
+    const Lane8 ft2 = (fx * fx + fy * fy) + fz * fz;
+    const detail::Mask8 slide = detail::lanes_greater(ft2, limit * limit);
+    const Lane8 scale = limit / detail::lane_sqrt(ft2);
+    fx = lane_select(slide, fx * scale, fx);
+    fy = lane_select(slide, fy * scale, fy);
+    fz = lane_select(slide, fz * scale, fz);
+    if (p_.stiffness > T(0)) {
+      const Lane8 ik = detail::lane8(inv_stiffness_);
+      sx = lane_select(slide, -(fx + g * vtx) * ik, sx);
+      sy = lane_select(slide, -(fy + g * vty) * ik, sy);
+      sz = lane_select(slide, -(fz + g * vtz) * ik, sz);
+    }
+    const Lane8 zero = detail::lane8(0.0);
+    ls.x = lane_select(touch, sx, zero);
+    ls.y = lane_select(touch, sy, zero);
+    ls.z = lane_select(touch, sz, zero);
+    f.tangential.x = lane_select(touch, f.tangential.x + fx, f.tangential.x);
+    f.tangential.y = lane_select(touch, f.tangential.y + fy, f.tangential.y);
+    f.tangential.z = lane_select(touch, f.tangential.z + fz, f.tangential.z);
+  }
+#endif
 
   /// Called when the surfaces do not touch: the spring is released.
   template <class Rec> void apart(const Contact<T>&, state_type& s, ContactForce<T>&, Rec&) const {

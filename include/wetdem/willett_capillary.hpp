@@ -191,6 +191,39 @@ public:
     f.normal = detail::lane_select(bonded, _mm256_sub_pd(f.normal, pull), f.normal);
   }
 #endif
+#if WETDEM_HAS_LANES512
+  /// The same on eight contacts (the eight-pair kernel), operation for operation.
+  struct lane_state8 {
+    detail::Lane8 rupture, scale, f_max;
+  };
+  WETDEM_AVX512 static void load_lanes8(lane_state8& ls, const state_type* const s[8]) {
+    ls.rupture = detail::lanes_from([&](int l) { return s[l]->rupture; });
+    ls.scale = detail::lanes_from([&](int l) { return s[l]->scale; });
+    ls.f_max = detail::lanes_from([&](int l) { return s[l]->f_max; });
+  }
+  static void store_lanes8(const lane_state8&, state_type* const[8], int) {}
+  WETDEM_AVX512 detail::Mask8 lanes_need_scalar8(const detail::LaneContact8& c,
+                                                 const lane_state8& ls, detail::Mask8 touch) const {
+    const detail::Mask8 bonded = detail::lanes_at_least(ls.rupture, detail::lane8(0.0));
+    const detail::Mask8 beyond =
+        p_.taper > T(0) ? detail::Mask8(0xFF) : detail::lanes_greater(-c.overlap, ls.rupture);
+    return detail::Mask8((~bonded & touch) | (~touch & bonded & beyond));
+  }
+  WETDEM_AVX512 void lanes8(const detail::LaneContact8& c, lane_state8& ls, detail::LaneForce8& f,
+                            detail::Mask8 touch) const {
+    using detail::Lane8;
+    const Lane8 one = detail::lane8(1.0), f_max = ls.f_max;
+    const detail::Mask8 bonded = detail::lanes_at_least(ls.rupture, detail::lane8(0.0));
+    Lane8 pull = f_max;
+    if ((~touch & bonded) != 0) {
+      const Lane8 sn = -c.overlap * ls.scale;
+      const Lane8 across =
+          (f_max / (one + sn * (detail::lane8(1.05) + detail::lane8(2.5) * sn))) * one;
+      pull = detail::lane_select(touch, f_max, across);
+    }
+    f.normal = detail::lane_select(bonded, f.normal - pull, f.normal);
+  }
+#endif
 
 private:
   Params p_;

@@ -16,6 +16,16 @@
 #define WETDEM_HAS_LANES 0
 #endif
 
+// The eight-pair kernel in AVX-512 registers: GCC only (its `optimize` attribute keeps FMA
+// contraction off in the functions compiled for AVX-512, which imply FMA; Clang takes the four-pair
+// kernel), unless WETDEM_NO_LANES512 is defined.
+#if WETDEM_HAS_LANES && defined(__GNUC__) && !defined(__clang__) && !defined(WETDEM_NO_LANES512)
+#define WETDEM_HAS_LANES512 1
+#define WETDEM_AVX512 __attribute__((target("avx512f"), optimize("fp-contract=off")))
+#else
+#define WETDEM_HAS_LANES512 0
+#endif
+
 namespace wetdem::detail {
 
 #if WETDEM_HAS_LANES
@@ -54,6 +64,81 @@ inline bool cpu_has_avx() {
   return false;
 }
 #endif
+
+#if WETDEM_HAS_LANES512
+/// True when this processor (and its operating system) runs AVX-512F (asked once).
+inline bool cpu_has_avx512() {
+  static const bool yes = __builtin_cpu_supports("avx512f");
+  return yes;
+}
+
+/// Eight doubles, one per lane, with + - * / and comparisons as GCC's vector operators (the
+/// same type as __m512d without its aliasing attribute, so that it may be a template argument).
+typedef double Lane8 __attribute__((vector_size(64)));
+/// A mask of eight lanes, bit l for lane l (an AVX-512 mask register).
+using Mask8 = __mmask8;
+
+struct LaneVec8 {
+  Lane8 x, y, z;
+};
+/// LaneContact of eight contacts.
+struct LaneContact8 {
+  LaneVec8 n, vrel;
+  Lane8 overlap, vn, r_i, r_j, dt;
+};
+/// LaneForce of eight contacts.
+struct LaneForce8 {
+  Lane8 normal, repulsive;
+  LaneVec8 tangential;
+};
+
+/// Lane by lane, mask ? a : b.
+WETDEM_AVX512 inline Lane8 lane_select(Mask8 mask, Lane8 a, Lane8 b) {
+  return _mm512_mask_blend_pd(mask, b, a);
+}
+/// Every lane set to a.
+WETDEM_AVX512 inline Lane8 lane8(double a) {
+  return _mm512_set1_pd(a);
+}
+/// Lanes of a < b, a > b and a >= b (ordered: false where either is NaN).
+WETDEM_AVX512 inline Mask8 lanes_less(Lane8 a, Lane8 b) {
+  return _mm512_cmp_pd_mask(a, b, _CMP_LT_OQ);
+}
+WETDEM_AVX512 inline Mask8 lanes_greater(Lane8 a, Lane8 b) {
+  return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ);
+}
+WETDEM_AVX512 inline Mask8 lanes_at_least(Lane8 a, Lane8 b) {
+  return _mm512_cmp_pd_mask(a, b, _CMP_GE_OQ);
+}
+// The masked forms below (all lanes set) are the plain instructions; GCC 12's unmasked
+// intrinsics pass an undefined operand that warns under -Wall (-Wmaybe-uninitialized).
+/// sqrt lane by lane.
+WETDEM_AVX512 inline Lane8 lane_sqrt(Lane8 a) {
+  return _mm512_mask_sqrt_pd(a, Mask8(0xFF), a);
+}
+/// (0 > a) ? 0 : a, as maxpd(0, a) in the four-pair forms.
+WETDEM_AVX512 inline Lane8 lane_max0(Lane8 a) {
+  return _mm512_mask_max_pd(a, Mask8(0xFF), _mm512_setzero_pd(), a);
+}
+/// The low and the high four lanes (GCC 12's _mm512_castpd512_pd256 is an extract that warns).
+WETDEM_AVX512 inline __m256d low_half(Lane8 a) {
+  return _mm512_mask_extractf64x4_pd(_mm256_setzero_pd(), Mask8(0xF), a, 0);
+}
+WETDEM_AVX512 inline __m256d high_half(Lane8 a) {
+  return _mm512_mask_extractf64x4_pd(_mm256_setzero_pd(), Mask8(0xF), a, 1);
+}
+/// Lane l set to get(l), for l = 0 .. 7.
+template <class Get> WETDEM_AVX512 WETDEM_INLINE Lane8 lanes_from(const Get& get) {
+  return Lane8{get(0), get(1), get(2), get(3), get(4), get(5), get(6), get(7)};
+}
+#endif
+
+/// Whether the pair kernel may take its eight-pair form where the processor runs AVX-512 (on by
+/// default; tests turn it off to compare it with the four-pair form).
+inline std::atomic<bool>& wide_lanes_enabled() {
+  static std::atomic<bool> on{true};
+  return on;
+}
 
 /// Whether the pair kernel may take its four-pair form (where it fits and the processor runs
 /// AVX). On by default; tests turn it off to compare the two forms through whole simulations.

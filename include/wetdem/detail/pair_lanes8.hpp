@@ -1,0 +1,308 @@
+#pragma once
+/// \file detail/pair_lanes8.hpp
+/// The pair kernels of detail/pair_lanes.hpp eight pairs at a time, in AVX-512 registers: the
+/// same operations in the same order on each lane, so the results are bitwise those of the
+/// four-pair and one-pair paths. Eight lanes per instruction halve the arithmetic per pair and
+/// let each block's chain of square roots and divisions serve eight contacts instead of four.
+///
+/// Compiled for AVX-512F through a function attribute (GCC only, see detail/simd.hpp) and taken
+/// only when the processor reports it and detail::wide_lanes_enabled() is set; a list's last
+/// pairs (fewer than eight) take the four-pair kernel.
+
+#include "pair_lanes.hpp"
+
+#if WETDEM_HAS_LANES512
+namespace wetdem::detail {
+
+/// Eight pairs' particles and images, read once from the list.
+struct LaneBlock8 {
+  Index i[8], j[8];
+  ImageCode image[8];
+};
+template <class State>
+WETDEM_INLINE LaneBlock8 lane_block8(const PairList<State>& list, std::size_t k) {
+  LaneBlock8 b;
+  for (std::size_t l = 0; l < 8; ++l) {
+    b.i[l] = list.i[k + l];
+    b.j[l] = list.j[k + l];
+    b.image[l] = list.image[k + l];
+  }
+  return b;
+}
+
+/// Register t of a block holds the records of pairs lo8[t] (low half) and hi8[t] (high half):
+/// the order in which transpose8 puts pair l into lane l.
+inline constexpr std::size_t lo8[4] = {0, 1, 4, 5}, hi8[4] = {2, 3, 6, 7};
+
+/// Two records as one register: low in the low half, high in the high.
+WETDEM_AVX512 WETDEM_INLINE Lane8 join(__m256d low, __m256d high) {
+  return _mm512_mask_broadcast_f64x4(_mm512_castpd256_pd512(low), Mask8(0xF0), high);
+}
+/// Elements of a (0-7) and b (8-15) by index. The permutes are written this way, not with the
+/// unpack and shuffle intrinsics, whose GCC 12 forms warn under -Wall (-Wmaybe-uninitialized
+/// on their undefined pass-through operand); GCC picks the same instructions.
+typedef long long Pick8 __attribute__((vector_size(64)));
+WETDEM_AVX512 WETDEM_INLINE Lane8 pick(Lane8 a, Lane8 b, Pick8 index) {
+  return __builtin_shuffle(a, b, index);
+}
+inline constexpr Pick8 unpack_lo{0, 8, 2, 10, 4, 12, 6, 14}, unpack_hi{1, 9, 3, 11, 5, 13, 7, 15};
+inline constexpr Pick8 even_pairs{0, 1, 4, 5, 8, 9, 12, 13}, odd_pairs{2, 3, 6, 7, 10, 11, 14, 15};
+/// Four registers of two records each (as lo8/hi8) into lanes: element e of pair l to lane l of
+/// r[e].
+WETDEM_AVX512 WETDEM_INLINE void transpose8(Lane8 r[4]) {
+  const Lane8 lo01 = pick(r[0], r[1], unpack_lo), hi01 = pick(r[0], r[1], unpack_hi);
+  const Lane8 lo23 = pick(r[2], r[3], unpack_lo), hi23 = pick(r[2], r[3], unpack_hi);
+  r[0] = pick(lo01, lo23, even_pairs);
+  r[1] = pick(hi01, hi23, even_pairs);
+  r[2] = pick(lo01, lo23, odd_pairs);
+  r[3] = pick(hi01, hi23, odd_pairs);
+}
+/// The inverse of transpose8.
+WETDEM_AVX512 WETDEM_INLINE void untranspose8(Lane8 r[4]) {
+  constexpr Pick8 first{0, 1, 8, 9, 2, 3, 10, 11}, second{4, 5, 12, 13, 6, 7, 14, 15};
+  const Lane8 lo01 = pick(r[0], r[2], first), lo23 = pick(r[0], r[2], second);
+  const Lane8 hi01 = pick(r[1], r[3], first), hi23 = pick(r[1], r[3], second);
+  r[0] = pick(lo01, hi01, unpack_lo);
+  r[1] = pick(lo01, hi01, unpack_hi);
+  r[2] = pick(lo23, hi23, unpack_lo);
+  r[3] = pick(lo23, hi23, unpack_hi);
+}
+/// The fourth elements of four registers of records, as lanes.
+WETDEM_AVX512 WETDEM_INLINE Lane8 lane_fourth8(const Lane8 r[4]) {
+  return pick(pick(r[0], r[1], unpack_hi), pick(r[2], r[3], unpack_hi), odd_pairs);
+}
+/// Lanes x, y, z (fourth element 0) as the records of the eight pairs, in pair order.
+WETDEM_AVX512 WETDEM_INLINE void lane_records8(const LaneVec8& a, __m256d out[8]) {
+  Lane8 r[4] = {a.x, a.y, a.z, lane8(0.0)};
+  untranspose8(r);
+  for (std::size_t t = 0; t < 4; ++t) {
+    out[lo8[t]] = low_half(r[t]);
+    out[hi8[t]] = high_half(r[t]);
+  }
+}
+/// Eight records of `rec` (of particles `idx`) as lanes.
+WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_vec8(const Record* rec, const Index idx[8]) {
+  Lane8 r[4];
+  for (std::size_t t = 0; t < 4; ++t)
+    r[t] = join(_mm256_load_pd(rec[idx[lo8[t]]].a), _mm256_load_pd(rec[idx[hi8[t]]].a));
+  transpose8(r);
+  return {r[0], r[1], r[2]};
+}
+
+WETDEM_AVX512 WETDEM_INLINE Lane8 lane_dot8(const LaneVec8& a, const LaneVec8& b) {
+  return (a.x * b.x + a.y * b.y) + a.z * b.z;
+}
+WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_cross8(const LaneVec8& a, const LaneVec8& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+/// What every eight-pair kernel reads first (LanePairs of eight pairs).
+struct LanePairs8 {
+  LaneVec8 d, dv;
+  Lane8 act, r_i, r_j;
+};
+WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const LaneBlock8& b) {
+  Lane8 D[4], S[4], W[4], XI[4], XJ[4];
+  for (std::size_t t = 0; t < 4; ++t) {
+    const std::size_t lo = lo8[t], hi = hi8[t];
+    XI[t] = join(_mm256_load_pd(s.xr[b.i[lo]].a), _mm256_load_pd(s.xr[b.i[hi]].a));
+    XJ[t] = join(
+        _mm256_add_pd(_mm256_load_pd(s.xr[b.j[lo]].a), _mm256_load_pd(s.shift[b.image[lo]].a)),
+        _mm256_add_pd(_mm256_load_pd(s.xr[b.j[hi]].a), _mm256_load_pd(s.shift[b.image[hi]].a)));
+    D[t] = XJ[t] - XI[t];
+    S[t] = XI[t] + XJ[t];
+    W[t] = join(_mm256_load_pd(s.v[b.i[lo]].a), _mm256_load_pd(s.v[b.i[hi]].a)) -
+           join(_mm256_load_pd(s.v[b.j[lo]].a), _mm256_load_pd(s.v[b.j[hi]].a));
+  }
+  transpose8(D);
+  transpose8(W);
+  return {
+      {D[0], D[1], D[2]}, {W[0], W[1], W[2]}, lane_fourth8(S), lane_fourth8(XI), lane_fourth8(XJ)};
+}
+/// The unit normal d / |d|, or +z where the centres coincide (lane_normal).
+WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_normal8(const LaneVec8& d, Lane8 dist) {
+  const Lane8 one = lane8(1.0), inv = one / dist;
+  const Mask8 apart = lanes_greater(dist, lane8(0.0));
+  return {_mm512_maskz_mul_pd(apart, d.x, inv), _mm512_maskz_mul_pd(apart, d.y, inv),
+          _mm512_mask_mul_pd(one, apart, d.z, inv)};
+}
+
+/// lane_forces on eight pairs: false when none touches.
+template <class Model>
+WETDEM_AVX512 WETDEM_INLINE bool lane_forces8(const Model& model, const LaneData& s,
+                                              const LaneBlock8& b, __m256d F[8]) {
+  const LanePairs8 g = lane_pairs_load8(s, b);
+  const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
+  const Mask8 touch = lanes_less(d2, act * act);
+  if (touch == 0)
+    return false;
+  const Lane8 zero = lane8(0.0), on = _mm512_maskz_mov_pd(touch, lane8(1.0));
+  const Lane8 dist = lane_sqrt(d2);
+  const LaneVec8 n = lane_normal8(g.d, dist);
+  const Lane8 vn = lane_dot8(g.dv, n);
+  Lanes<double, 8> overlap, rate;
+  _mm512_storeu_pd(overlap.v, act - dist);
+  _mm512_storeu_pd(rate.v, vn);
+  const Lane8 fn = _mm512_loadu_pd(model.normal_force(overlap, rate).v);
+  lane_records8({on * (zero - fn * n.x), on * (zero - fn * n.y), on * (zero - fn * n.z)}, F);
+  return true;
+}
+
+/// lane_pairs with eight pairs per block (Model::lanes8_normal).
+template <bool Skipping, class Model, class State>
+WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<State>& list,
+                               std::size_t begin, std::size_t end, const std::uint8_t* skip,
+                               Vec3<double>* stored) {
+  const LaneData data = lane_data(s);
+  const LaneSink<Skipping, false> out{data.f, data.t, skip, stored, nullptr};
+  std::size_t k = begin;
+  for (; k + 8 <= end; k += 8) {
+    const LaneBlock8 b = lane_block8(list, k);
+    __m256d F[8];
+    if (lane_forces8(model, data, b, F)) {
+      const __m256d zero = _mm256_setzero_pd();
+      for (std::size_t l = 0; l < 8; ++l)
+        out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
+    } else if constexpr (Skipping) {
+      for (std::size_t l = 0; l < 8; ++l)
+        out.put_none(k + l, b.i[l], b.j[l]);
+    }
+  }
+  for (; k + 4 <= end; k += 4)
+    lane_pairs_block(model, data, out, list, k, 4);
+  if (k < end)
+    lane_pairs_block(model, data, out, list, k, end - k);
+}
+
+/// lane_pairs_tangential with eight pairs per block (Model::lanes8_tangential).
+template <bool Skipping, class Model, class State, class Domain, class Events>
+WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<double>& p,
+                                          PairList<State>& list, const Domain& box, LaneStore& s,
+                                          std::size_t begin, std::size_t end, double dt,
+                                          Events& events, const std::uint8_t* skip,
+                                          Vec3<double>* stored_force, Vec3<double>* stored_torque) {
+  const LaneData data = lane_data(s);
+  const LaneSink<Skipping, true> out{data.f, data.t, skip, stored_force, stored_torque};
+  State* const history = &list.state[0];
+  const Lane8 zero = lane8(0.0), half = lane8(0.5);
+  std::size_t k = begin;
+  for (; k + 8 <= end; k += 8) {
+    if constexpr (rotating_domain<Domain>::value) {
+      bool seam = false;
+      for (std::size_t l = 0; l < 8; ++l)
+        seam |= list.image[k + l] != Domain::identity;
+      if (seam) {
+        scalar_block(model, p, list, box, k, k + 8, dt, events, out);
+        continue;
+      }
+    }
+    const LaneBlock8 b = lane_block8(list, k);
+    const LanePairs8 g = lane_pairs_load8(data, b);
+    State* st[8];
+    int bonded = 0;
+    for (std::size_t l = 0; l < 8; ++l) {
+      st[l] = history + k + l;
+      bonded |= int(Model::bonded(*st[l])) << l;
+    }
+    const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
+    const Mask8 keep = Mask8(_mm512_cmp_pd_mask(d2, act * act, _CMP_NGE_UQ) | bonded);
+    if (keep == 0) { // nothing touches or holds: released, as scalar
+      for (std::size_t l = 0; l < 8; ++l) {
+        Model::release(*st[l]);
+        out.put_none(k + l, b.i[l], b.j[l]);
+      }
+      continue;
+    }
+    const LaneVec8 spin_i = lane_vec8(data.w, b.i), spin_j = lane_vec8(data.w, b.j);
+    LaneContact8 c;
+    const Lane8 dist = lane_sqrt(d2);
+    c.n = lane_normal8(g.d, dist);
+    c.overlap = act - dist;
+    c.r_i = g.r_i;
+    c.r_j = g.r_j;
+    const Lane8 h = half * c.overlap;
+    const Lane8 ai = c.r_i - h, aj = c.r_j - h;
+    const LaneVec8 arm{ai * spin_i.x + aj * spin_j.x, ai * spin_i.y + aj * spin_j.y,
+                       ai * spin_i.z + aj * spin_j.z};
+    const LaneVec8 turn = lane_cross8(arm, c.n);
+    c.vrel = {g.dv.x + turn.x, g.dv.y + turn.y, g.dv.z + turn.z};
+    c.vn = lane_dot8(c.vrel, c.n);
+    c.dt = lane8(dt);
+    typename Model::lane_state8 ls;
+    Model::load_lanes8(ls, st);
+    const Mask8 touch = lanes_greater(c.overlap, zero);
+    if ((keep & model.lanes_need_scalar8(c, ls, touch)) != 0) {
+      scalar_block(model, p, list, box, k, k + 8, dt, events, out);
+      continue;
+    }
+    LaneForce8 f{zero, zero, {zero, zero, zero}};
+    model.lanes8(c, ls, f, touch);
+    Model::store_lanes8(ls, st, keep);
+    for (std::size_t l = 0; l < 8; ++l)
+      if (!(keep & (1 << l)))
+        Model::release(*st[l]);
+    const LaneVec8 F{_mm512_maskz_mov_pd(keep, f.tangential.x - f.normal * c.n.x),
+                     _mm512_maskz_mov_pd(keep, f.tangential.y - f.normal * c.n.y),
+                     _mm512_maskz_mov_pd(keep, f.tangential.z - f.normal * c.n.z)};
+    const LaneVec8 nt = lane_cross8(c.n, f.tangential);
+    const Lane8 ki = _mm512_maskz_mov_pd(keep, ai), kj = _mm512_maskz_mov_pd(keep, aj);
+    __m256d Fr[8], Tir[8], Tjr[8];
+    lane_records8(F, Fr);
+    lane_records8({ki * nt.x, ki * nt.y, ki * nt.z}, Tir);
+    lane_records8({kj * nt.x, kj * nt.y, kj * nt.z}, Tjr);
+    for (std::size_t l = 0; l < 8; ++l)
+      if ((keep & (1 << l)) || Skipping)
+        out.put(k + l, b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
+  }
+  if (k < end)
+    lane_pairs_tangential<Skipping>(model, p, list, box, s, k, end, dt, events, skip, stored_force,
+                                    stored_torque);
+}
+
+} // namespace wetdem::detail
+#endif
+
+#if WETDEM_HAS_LANES
+namespace wetdem::detail {
+
+/// Whether the eight-pair kernel serves this model here (and now).
+template <class Model> bool uses_lanes8() {
+#if WETDEM_HAS_LANES512
+  constexpr bool fits = Model::lanes_normal ? Model::lanes8_normal : Model::lanes8_tangential;
+  return fits && cpu_has_avx512() && wide_lanes_enabled();
+#else
+  return false;
+#endif
+}
+
+/// List slots [begin, end) on the lanes: eight pairs at a time where uses_lanes8, four
+/// otherwise (see lane_pairs and lane_pairs_tangential for the arguments).
+template <bool Skipping, class Model, class State, class Domain, class Events>
+void lane_kernel(const Model& model, const Particles<double>& p, PairList<State>& list,
+                 const Domain& box, LaneStore& s, std::size_t begin, std::size_t end, double dt,
+                 Events& events, const std::uint8_t* skip, Vec3<double>* stored_force,
+                 Vec3<double>* stored_torque) {
+  const bool wide = uses_lanes8<Model>();
+  if constexpr (Model::lanes_normal) {
+#if WETDEM_HAS_LANES512
+    if constexpr (Model::lanes8_normal)
+      if (wide)
+        return lane_pairs8<Skipping>(model, s, list, begin, end, skip, stored_force);
+#endif
+    (void)p, (void)box, (void)dt, (void)events, (void)stored_torque, (void)wide;
+    lane_pairs<Skipping>(model, s, list, begin, end, skip, stored_force);
+  } else {
+#if WETDEM_HAS_LANES512
+    if constexpr (Model::lanes8_tangential)
+      if (wide)
+        return lane_pairs_tangential8<Skipping>(model, p, list, box, s, begin, end, dt, events,
+                                                skip, stored_force, stored_torque);
+#endif
+    (void)wide;
+    lane_pairs_tangential<Skipping>(model, p, list, box, s, begin, end, dt, events, skip,
+                                    stored_force, stored_torque);
+  }
+}
+
+} // namespace wetdem::detail
+#endif
