@@ -14,10 +14,11 @@
 #if WETDEM_HAS_LANES512
 namespace wetdem::detail {
 
-/// Eight pairs' particles and images, read once from the list.
+/// Eight pairs' particles, read once from the list, and where their images are (read as one
+/// eight-byte word).
 struct LaneBlock8 {
   Index i[8], j[8];
-  ImageCode image[8];
+  const ImageCode* image;
 };
 template <class State>
 WETDEM_INLINE LaneBlock8 lane_block8(const PairList<State>& list, std::size_t k) {
@@ -25,8 +26,8 @@ WETDEM_INLINE LaneBlock8 lane_block8(const PairList<State>& list, std::size_t k)
   for (std::size_t l = 0; l < 8; ++l) {
     b.i[l] = list.i[k + l];
     b.j[l] = list.j[k + l];
-    b.image[l] = list.image[k + l];
   }
+  b.image = &list.image[k];
   return b;
 }
 
@@ -96,28 +97,51 @@ WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_cross8(const LaneVec8& a, const LaneVe
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 
-/// What every eight-pair kernel reads first (LanePairs of eight pairs).
+/// The image shifts as lane tables: shift component e of image code c (0-8) is lane c of
+/// table[e] (codes 0-7 in lo, 8 in hi), picked for eight pairs at once by one permute.
+struct ShiftLanes8 {
+  Lane8 lo[3], hi[3];
+};
+WETDEM_AVX512 WETDEM_INLINE ShiftLanes8 shift_lanes8(const LaneData& s) {
+  ShiftLanes8 t;
+  for (int e = 0; e < 3; ++e) {
+    t.lo[e] = lanes_from([&](int c) { return s.shift[c].a[e]; });
+    t.hi[e] = lanes_from([&](int c) { return c == 0 ? s.shift[8].a[e] : 0.0; });
+  }
+  return t;
+}
+
+/// What every eight-pair kernel reads first (LanePairs of eight pairs). The partner's position
+/// plus its image shift is added lane by lane (the same sums as the four-pair kernel's record
+/// by record), with the shift picked by image code: no per-pair index work for the images.
 struct LanePairs8 {
   LaneVec8 d, dv;
   Lane8 act, r_i, r_j;
 };
-WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const LaneBlock8& b) {
-  Lane8 D[4], S[4], W[4], XI[4], XJ[4];
+WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const ShiftLanes8& sh,
+                                                        const LaneBlock8& b) {
+  Lane8 XI[4], XJ[4], W[4];
   for (std::size_t t = 0; t < 4; ++t) {
     const std::size_t lo = lo8[t], hi = hi8[t];
     XI[t] = join(_mm256_load_pd(s.xr[b.i[lo]].a), _mm256_load_pd(s.xr[b.i[hi]].a));
-    XJ[t] = join(
-        _mm256_add_pd(_mm256_load_pd(s.xr[b.j[lo]].a), _mm256_load_pd(s.shift[b.image[lo]].a)),
-        _mm256_add_pd(_mm256_load_pd(s.xr[b.j[hi]].a), _mm256_load_pd(s.shift[b.image[hi]].a)));
-    D[t] = XJ[t] - XI[t];
-    S[t] = XI[t] + XJ[t];
+    XJ[t] = join(_mm256_load_pd(s.xr[b.j[lo]].a), _mm256_load_pd(s.xr[b.j[hi]].a));
     W[t] = join(_mm256_load_pd(s.v[b.i[lo]].a), _mm256_load_pd(s.v[b.i[hi]].a)) -
            join(_mm256_load_pd(s.v[b.j[lo]].a), _mm256_load_pd(s.v[b.j[hi]].a));
   }
-  transpose8(D);
+  transpose8(XI);
+  transpose8(XJ);
   transpose8(W);
-  return {
-      {D[0], D[1], D[2]}, {W[0], W[1], W[2]}, lane_fourth8(S), lane_fourth8(XI), lane_fourth8(XJ)};
+  const __m512i code = _mm512_maskz_cvtepu8_epi64(
+      Mask8(0xFF), _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b.image)));
+  Lane8 xj[3];
+  for (int e = 0; e < 3; ++e)
+    xj[e] = XJ[e] + Lane8(_mm512_permutex2var_pd(sh.lo[e], code, sh.hi[e]));
+  // act = r_i + r_j: the four-pair kernel's r_j + 0 (the shift's fourth element) is r_j exactly.
+  return {{xj[0] - XI[0], xj[1] - XI[1], xj[2] - XI[2]},
+          {W[0], W[1], W[2]},
+          XI[3] + XJ[3],
+          XI[3],
+          XJ[3]};
 }
 /// The unit normal d / |d|, or +z where the centres coincide (lane_normal).
 WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_normal8(const LaneVec8& d, Lane8 dist) {
@@ -130,8 +154,9 @@ WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_normal8(const LaneVec8& d, Lane8 dist)
 /// lane_forces on eight pairs: false when none touches.
 template <class Model>
 WETDEM_AVX512 WETDEM_INLINE bool lane_forces8(const Model& model, const LaneData& s,
-                                              const LaneBlock8& b, __m256d F[8]) {
-  const LanePairs8 g = lane_pairs_load8(s, b);
+                                              const ShiftLanes8& sh, const LaneBlock8& b,
+                                              __m256d F[8]) {
+  const LanePairs8 g = lane_pairs_load8(s, sh, b);
   const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
   const Mask8 touch = lanes_less(d2, act * act);
   if (touch == 0)
@@ -155,11 +180,12 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
                                Vec3<double>* stored) {
   const LaneData data = lane_data(s);
   const LaneSink<Skipping, false> out{data.f, data.t, skip, stored, nullptr};
+  const ShiftLanes8 shifts = shift_lanes8(data);
   std::size_t k = begin;
   for (; k + 8 <= end; k += 8) {
     const LaneBlock8 b = lane_block8(list, k);
     __m256d F[8];
-    if (lane_forces8(model, data, b, F)) {
+    if (lane_forces8(model, data, shifts, b, F)) {
       const __m256d zero = _mm256_setzero_pd();
       for (std::size_t l = 0; l < 8; ++l)
         out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
@@ -185,6 +211,7 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
   const LaneSink<Skipping, true> out{data.f, data.t, skip, stored_force, stored_torque};
   State* const history = &list.state[0];
   const Lane8 zero = lane8(0.0), half = lane8(0.5);
+  const ShiftLanes8 shifts = shift_lanes8(data);
   std::size_t k = begin;
   for (; k + 8 <= end; k += 8) {
     if constexpr (rotating_domain<Domain>::value) {
@@ -197,7 +224,7 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
       }
     }
     const LaneBlock8 b = lane_block8(list, k);
-    const LanePairs8 g = lane_pairs_load8(data, b);
+    const LanePairs8 g = lane_pairs_load8(data, shifts, b);
     State* st[8];
     int bonded = 0;
     for (std::size_t l = 0; l < 8; ++l) {
