@@ -111,37 +111,43 @@ WETDEM_AVX512 WETDEM_INLINE ShiftLanes8 shift_lanes8(const LaneData& s) {
   return t;
 }
 
-/// What every eight-pair kernel reads first (LanePairs of eight pairs). The partner's position
-/// plus its image shift is added lane by lane (the same sums as the four-pair kernel's record
-/// by record), with the shift picked by image code: no per-pair index work for the images.
+/// What every eight-pair kernel reads first (LanePairs of eight pairs, without the velocities:
+/// blocks where nothing touches need none). The partner's position plus its image shift is
+/// added lane by lane (the same sums as the four-pair kernel's record by record), with the
+/// shift picked by image code: no per-pair index work for the images.
 struct LanePairs8 {
-  LaneVec8 d, dv;
+  LaneVec8 d;
   Lane8 act, r_i, r_j;
 };
 WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const ShiftLanes8& sh,
                                                         const LaneBlock8& b) {
-  Lane8 XI[4], XJ[4], W[4];
+  Lane8 XI[4], XJ[4];
   for (std::size_t t = 0; t < 4; ++t) {
     const std::size_t lo = lo8[t], hi = hi8[t];
     XI[t] = join(_mm256_load_pd(s.xr[b.i[lo]].a), _mm256_load_pd(s.xr[b.i[hi]].a));
     XJ[t] = join(_mm256_load_pd(s.xr[b.j[lo]].a), _mm256_load_pd(s.xr[b.j[hi]].a));
-    W[t] = join(_mm256_load_pd(s.v[b.i[lo]].a), _mm256_load_pd(s.v[b.i[hi]].a)) -
-           join(_mm256_load_pd(s.v[b.j[lo]].a), _mm256_load_pd(s.v[b.j[hi]].a));
   }
   transpose8(XI);
   transpose8(XJ);
-  transpose8(W);
   const __m512i code = _mm512_maskz_cvtepu8_epi64(
       Mask8(0xFF), _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b.image)));
   Lane8 xj[3];
   for (int e = 0; e < 3; ++e)
     xj[e] = XJ[e] + Lane8(_mm512_permutex2var_pd(sh.lo[e], code, sh.hi[e]));
   // act = r_i + r_j: the four-pair kernel's r_j + 0 (the shift's fourth element) is r_j exactly.
-  return {{xj[0] - XI[0], xj[1] - XI[1], xj[2] - XI[2]},
-          {W[0], W[1], W[2]},
-          XI[3] + XJ[3],
-          XI[3],
-          XJ[3]};
+  return {{xj[0] - XI[0], xj[1] - XI[1], xj[2] - XI[2]}, XI[3] + XJ[3], XI[3], XJ[3]};
+}
+/// v_i - v_j of the block's pairs, as lanes.
+WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_relative_velocity8(const LaneData& s,
+                                                             const LaneBlock8& b) {
+  Lane8 W[4];
+  for (std::size_t t = 0; t < 4; ++t) {
+    const std::size_t lo = lo8[t], hi = hi8[t];
+    W[t] = join(_mm256_load_pd(s.v[b.i[lo]].a), _mm256_load_pd(s.v[b.i[hi]].a)) -
+           join(_mm256_load_pd(s.v[b.j[lo]].a), _mm256_load_pd(s.v[b.j[hi]].a));
+  }
+  transpose8(W);
+  return {W[0], W[1], W[2]};
 }
 /// The unit normal d / |d|, or +z where the centres coincide (lane_normal).
 WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_normal8(const LaneVec8& d, Lane8 dist) {
@@ -164,7 +170,7 @@ WETDEM_AVX512 WETDEM_INLINE bool lane_forces8(const Model& model, const LaneData
   const Lane8 zero = lane8(0.0), on = _mm512_maskz_mov_pd(touch, lane8(1.0));
   const Lane8 dist = lane_sqrt(d2);
   const LaneVec8 n = lane_normal8(g.d, dist);
-  const Lane8 vn = lane_dot8(g.dv, n);
+  const Lane8 vn = lane_dot8(lane_relative_velocity8(s, b), n);
   Lanes<double, 8> overlap, rate;
   _mm512_storeu_pd(overlap.v, act - dist);
   _mm512_storeu_pd(rate.v, vn);
@@ -252,7 +258,8 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
     const LaneVec8 arm{ai * spin_i.x + aj * spin_j.x, ai * spin_i.y + aj * spin_j.y,
                        ai * spin_i.z + aj * spin_j.z};
     const LaneVec8 turn = lane_cross8(arm, c.n);
-    c.vrel = {g.dv.x + turn.x, g.dv.y + turn.y, g.dv.z + turn.z};
+    const LaneVec8 dv = lane_relative_velocity8(data, b);
+    c.vrel = {dv.x + turn.x, dv.y + turn.y, dv.z + turn.z};
     c.vn = lane_dot8(c.vrel, c.n);
     c.dt = lane8(dt);
     typename Model::lane_state8 ls;
