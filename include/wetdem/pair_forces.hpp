@@ -160,8 +160,7 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   s.set_shifts(box);
   s.pack(p, 0, np);
   lane_kernel<false>(model, p, list, box, s, 0, list.size(), dt, sink, nullptr, nullptr, nullptr);
-  for (std::size_t a = 0; a < np; ++a)
-    s.unpack(p, a);
+  s.unpack(p, 0, np);
 }
 #endif
 
@@ -275,11 +274,10 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
-    for (std::size_t a = mine.begin; a < mine.end; ++a) {
-      s.unpack(p, a);
+    s.unpack(p, mine.begin, mine.end); // all of the share first: it writes ahead by one double
+    for (std::size_t a = mine.begin; a < mine.end; ++a)
       if (straddles[a])
         sum_pairs_of<Model>(p, a, inc, list, box, b);
-    }
   }
 }
 #endif

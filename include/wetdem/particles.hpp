@@ -102,29 +102,34 @@ public:
   T max_radius() const { return r.empty() ? T(0) : *std::max_element(r.begin(), r.end()); }
 
   /// Sets every force to gravity (m g on free particles, nothing on others) and every torque to 0.
-  /// Written on raw arrays with gravity's components in locals: through the vectors the compiler
-  /// must assume that each store may change gravity or the arrays' pointers (about 20 % slower).
+  /// Written on the arrays as flat doubles with gravity's components in locals: through the
+  /// vectors the compiler must assume that each store may change gravity or the arrays'
+  /// pointers, and the flat loops vectorise (20 % faster than one loop over 3-vectors).
   void reset_forces(const vec& gravity, int threads = 1) {
+    static_assert(sizeof(vec) == 3 * sizeof(T), "3-vectors stored as three scalars");
     const std::size_t n = size();
+    if (n == 0)
+      return;
     // + 0 turns a -0 component into +0: every force sum then starts from +0 or a nonzero value
     // and is never -0, so adding a zero contribution leaves it bitwise unchanged (the threaded
     // kernels add the zeros of straddling particles' pairs that add nothing, the serial one
     // skips them).
-    const T gx = gravity[0] + T(0), gy = gravity[1] + T(0), gz = gravity[2] + T(0);
+    const T g[3] = {gravity[0] + T(0), gravity[1] + T(0), gravity[2] + T(0)};
     const T* const mass = m.data();
     const T* const inv = inv_m.data();
-    vec* const force = f.data();
-    vec* const turn = torque.data();
+    T* const force = f[0].data();
+    T* const turn = torque[0].data();
     [[maybe_unused]] const int nt = detail::usable_threads(threads);
     WETDEM_PARALLEL_FOR(nt)
-    for (std::size_t i = 0; i < n; ++i) {
-      const bool moves = inv[i] > T(0);
-      force[i][0] = moves ? mass[i] * gx : T(0);
-      force[i][1] = moves ? mass[i] * gy : T(0);
-      force[i][2] = moves ? mass[i] * gz : T(0);
-      turn[i][0] = T(0);
-      turn[i][1] = T(0);
-      turn[i][2] = T(0);
+    for (int t = 0; t < nt; ++t) {
+      const detail::Share mine = detail::share(n, t, nt);
+      for (std::size_t i = mine.begin; i < mine.end; ++i) {
+        const bool moves = inv[i] > T(0);
+        for (int d = 0; d < 3; ++d)
+          force[3 * i + d] = moves ? mass[i] * g[d] : T(0);
+      }
+      for (std::size_t k = 3 * mine.begin; k < 3 * mine.end; ++k)
+        turn[k] = T(0);
     }
   }
 

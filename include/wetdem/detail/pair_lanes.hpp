@@ -90,6 +90,21 @@ struct LaneStore {
     if (spin)
       p.torque[a] = Vec3<double>(t[a].a[0], t[a].a[1], t[a].a[2]);
   }
+  /// unpack() of particles [begin, end), in order: one four-double store per 3-vector (its
+  /// fourth double lands on the next particle's first component, which the next store
+  /// rewrites), the last one as three doubles so that nothing past `end` is touched.
+  WETDEM_AVX void unpack(Particles<double>& p, std::size_t begin, std::size_t end) const {
+    if (begin >= end)
+      return;
+    double* const force = p.f[0].data();
+    double* const turn = spin ? p.torque[0].data() : nullptr;
+    for (std::size_t a = begin; a + 1 < end; ++a) {
+      _mm256_storeu_pd(force + 3 * a, _mm256_load_pd(f[a].a));
+      if (spin)
+        _mm256_storeu_pd(turn + 3 * a, _mm256_load_pd(t[a].a));
+    }
+    unpack(p, end - 1);
+  }
   void set_shifts(const Box<double>& box) {
     for (int c = 0; c < 9; ++c)
       shift[c] = record(box.shift(ImageCode(c)), 0.0);
