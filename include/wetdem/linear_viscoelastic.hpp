@@ -118,10 +118,7 @@ public:
   static void store_lanes8(const lane_state8&, state_type* const[8], int) {}
   WETDEM_AVX512 void lanes8(const detail::LaneContact8& c, lane_state8&, detail::LaneForce8& f,
                             detail::Mask8 touch) const {
-    Lanes<double, 8> overlap, rate;
-    _mm512_storeu_pd(overlap.v, c.overlap);
-    _mm512_storeu_pd(rate.v, c.vn);
-    const detail::Lane8 fn = _mm512_loadu_pd(normal_force(overlap, rate).v);
+    const detail::Lane8 fn = detail::normal_force8(*this, c.overlap, c.vn);
     f.normal = detail::lane_select(touch, f.normal + fn, f.normal);
     f.repulsive = detail::lane_select(touch, f.repulsive + fn, f.repulsive);
   }

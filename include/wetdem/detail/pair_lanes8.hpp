@@ -68,10 +68,6 @@ WETDEM_AVX512 WETDEM_INLINE void untranspose8(Lane8 r[4]) {
   r[2] = pick(lo23, hi23, unpack_lo);
   r[3] = pick(lo23, hi23, unpack_hi);
 }
-/// The fourth elements of four registers of records, as lanes.
-WETDEM_AVX512 WETDEM_INLINE Lane8 lane_fourth8(const Lane8 r[4]) {
-  return pick(pick(r[0], r[1], unpack_hi), pick(r[2], r[3], unpack_hi), odd_pairs);
-}
 /// Lanes x, y, z (fourth element 0) as the records of the eight pairs, in pair order.
 WETDEM_AVX512 WETDEM_INLINE void lane_records8(const LaneVec8& a, __m256d out[8]) {
   Lane8 r[4] = {a.x, a.y, a.z, lane8(0.0)};
@@ -171,10 +167,7 @@ WETDEM_AVX512 WETDEM_INLINE bool lane_forces8(const Model& model, const LaneData
   const Lane8 dist = lane_sqrt(d2);
   const LaneVec8 n = lane_normal8(g.d, dist);
   const Lane8 vn = lane_dot8(lane_relative_velocity8(s, b), n);
-  Lanes<double, 8> overlap, rate;
-  _mm512_storeu_pd(overlap.v, act - dist);
-  _mm512_storeu_pd(rate.v, vn);
-  const Lane8 fn = _mm512_loadu_pd(model.normal_force(overlap, rate).v);
+  const Lane8 fn = normal_force8(model, act - dist, vn);
   lane_records8({on * (zero - fn * n.x), on * (zero - fn * n.y), on * (zero - fn * n.z)}, F);
   return true;
 }

@@ -8,6 +8,8 @@
 
 #include <atomic>
 
+#include "../lanes.hpp"
+
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(WETDEM_NO_LANES)
 #define WETDEM_HAS_LANES 1
 #include <immintrin.h>
@@ -130,6 +132,15 @@ WETDEM_AVX512 inline __m256d high_half(Lane8 a) {
 /// Lane l set to get(l), for l = 0 .. 7.
 template <class Get> WETDEM_AVX512 WETDEM_INLINE Lane8 lanes_from(const Get& get) {
   return Lane8{get(0), get(1), get(2), get(3), get(4), get(5), get(6), get(7)};
+}
+/// A law's (or model's) normal_force on eight lanes, through its template form on
+/// Lanes<double, 8> (lanes.hpp), which GCC compiles to the same 512-bit operations.
+template <class Law>
+WETDEM_AVX512 WETDEM_INLINE Lane8 normal_force8(const Law& law, Lane8 overlap, Lane8 rate) {
+  Lanes<double, 8> a, b;
+  _mm512_storeu_pd(a.v, overlap);
+  _mm512_storeu_pd(b.v, rate);
+  return _mm512_loadu_pd(law.normal_force(a, b).v);
 }
 #endif
 
