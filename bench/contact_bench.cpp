@@ -19,6 +19,11 @@
 //   BM_Step/wet_friction_large, _large_shuffled, _large_shuffled_sorted
 //                                   the three storage orders on the bed tiled 3 x 3 (90,000
 //                                   spheres, beyond the caches); 100 steps per repetition
+//   BM_Step/wet_friction_large_threads:2
+//                                   the large bed on two threads: the share boundaries cut
+//                                   through the same kind of layer, so the particles both
+//                                   threads touch are a third as large a fraction as in the
+//                                   small bed
 //   BM_Step/dry_friction_handwritten
 //                                   the dry frictional step written out by hand (plain arrays,
 //                                   own contact law, floor and integrator; the library's
@@ -31,6 +36,7 @@
 //                                   in place of the law: the memory floor of the kernel
 //   BM_StateBytes                   no timing: bytes of per-contact history of each composition
 //   BM_Machine/peak_flops           the machine's double-precision peak with the library's flags
+//   BM_Machine/core_to_core         the time one cache line takes from one core to the other
 //   BM_Machine/triad/<n>            STREAM triad bandwidth, n = 8k doubles (cache), 8M (DRAM)
 //
 // Compositions: dry = LinearViscoelastic; dry_friction = + SlidingFriction (no liquid);
@@ -40,12 +46,14 @@
 // Run with --benchmark_repetitions=5 --benchmark_report_aggregates_only=true for medians.
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <ctime>
 #include <random>
+#include <thread>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -212,6 +220,38 @@ void BM_Machine_peak_flops(benchmark::State& state) {
 
 /// STREAM triad a = b + s c over three arrays of n doubles; bytes counted as STREAM does (3 x 8
 /// per element: two loads, one store). n = 8k (all in L1/L2) and n = 8M (in DRAM).
+/// How long a cache line takes to move from one core to another: two threads take turns
+/// advancing one shared counter, each spinning until it sees the other's step, so that every
+/// step is one handover of the line. items = handovers; ns_one_way = wall time per handover.
+/// What the threaded kernel pays for each line that both threads write or one writes and the
+/// other reads in the same step (docs/performance.md, Threads).
+void BM_Machine_core_to_core(benchmark::State& state) {
+  alignas(64) std::atomic<std::int64_t> turn{0};
+  std::thread partner([&turn] {
+    for (std::int64_t next = 1;; next += 2) {
+      std::int64_t seen;
+      while ((seen = turn.load(std::memory_order_acquire)) != next)
+        if (seen < 0)
+          return;
+      turn.store(next + 1, std::memory_order_release);
+    }
+  });
+  constexpr std::int64_t rounds = 20000;
+  std::int64_t mine = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state)
+    for (std::int64_t r = 0; r < rounds; ++r, mine += 2) {
+      turn.store(mine + 1, std::memory_order_release);
+      while (turn.load(std::memory_order_acquire) != mine + 2) {
+      }
+    }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  turn.store(-1, std::memory_order_release);
+  partner.join();
+  state.SetItemsProcessed(state.iterations() * 2 * rounds);
+  state.counters["ns_one_way"] = wall * 1e9 / double(state.iterations() * 2 * rounds);
+}
+
 void BM_Machine_triad(benchmark::State& state) {
   const std::size_t n = std::size_t(state.range(0));
   std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
@@ -850,6 +890,7 @@ int main(int argc, char** argv) {
   step("BM_Step/dry_threads:2", BM_Step<BedSim<Dry>>, 2);
   step("BM_Step/dry_friction_threads:2", BM_Step<BedSim<DryFriction>>, 2);
   step("BM_Step/wet_friction_threads:2", BM_Step<WetSim>, 2);
+  step("BM_Step/wet_friction_large_threads:2", BM_Step<WetSim>, 2, Layout::as_built, true);
   benchmark::RegisterBenchmark("BM_Migration/wet_friction", BM_Migration)
       ->Unit(benchmark::kMicrosecond)
       ->Iterations(step_iterations)
@@ -857,6 +898,7 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("BM_StateBytes", BM_StateBytes);
   benchmark::RegisterBenchmark("BM_Machine/peak_flops", BM_Machine_peak_flops)
       ->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("BM_Machine/core_to_core", BM_Machine_core_to_core)->UseRealTime();
   benchmark::RegisterBenchmark("BM_Machine/triad", BM_Machine_triad)
       ->Arg(8 << 10)
       ->Arg(8 << 20)
