@@ -127,6 +127,16 @@ inline LaneData lane_data(LaneStore& s) {
   return {s.xr.data(), s.v.data(), s.w.data(), s.shift, s.f.data(), s.t.data()};
 }
 
+/// The list's arrays as raw pointers, for the same reason: read once per kernel call, not after
+/// every force store.
+struct ListData {
+  const Index *i, *j;
+  const ImageCode* image;
+};
+template <class State> ListData list_data(const PairList<State>& list) {
+  return {list.i.data(), list.j.data(), list.image.data()};
+}
+
 /// One block of up to four pairs, read once from the list into locals (for the same reason):
 /// slots q, particles i and j, images. Lanes past the m real pairs repeat the last one, so that
 /// every lane holds a real pair (its result is then not used).
@@ -135,8 +145,7 @@ struct LaneBlock {
   Index i[4], j[4];
   ImageCode image[4];
 };
-template <class State>
-WETDEM_INLINE LaneBlock lane_block(const PairList<State>& list, std::size_t k, std::size_t m) {
+WETDEM_INLINE LaneBlock lane_block(const ListData& list, std::size_t k, std::size_t m) {
   LaneBlock b;
   for (std::size_t l = 0; l < 4; ++l) {
     b.q[l] = k + (l < m ? l : m - 1);
@@ -314,10 +323,10 @@ template <bool Skipping, bool Torques> struct LaneSink {
 };
 
 /// Block k (m pairs) of lane_pairs.
-template <bool Skipping, class Model, class State>
-WETDEM_AVX WETDEM_INLINE void
-lane_pairs_block(const Model& model, const LaneData& data, const LaneSink<Skipping, false>& out,
-                 const PairList<State>& list, std::size_t k, std::size_t m) {
+template <bool Skipping, class Model>
+WETDEM_AVX WETDEM_INLINE void lane_pairs_block(const Model& model, const LaneData& data,
+                                               const LaneSink<Skipping, false>& out,
+                                               const ListData& list, std::size_t k, std::size_t m) {
   const LaneBlock b = lane_block(list, k, m);
   __m256d F[4];
   if (lane_forces(model, data, b, F)) {
@@ -340,13 +349,14 @@ WETDEM_AVX void lane_pairs(const Model model, LaneStore& s, const PairList<State
                            Vec3<double>* stored) {
   const LaneData data = lane_data(s);
   const LaneSink<Skipping, false> out{data.f, data.t, skip, stored, nullptr};
+  const ListData pairs = list_data(list);
   // Full blocks with m = 4 a constant, so that the compiler unrolls the per-pair loops and keeps
   // the force records in registers (the dry pair loop 14 % faster than with m read every block).
   std::size_t k = begin;
   for (; k + 4 <= end; k += 4)
-    lane_pairs_block(model, data, out, list, k, 4);
+    lane_pairs_block(model, data, out, pairs, k, 4);
   if (k < end)
-    lane_pairs_block(model, data, out, list, k, end - k);
+    lane_pairs_block(model, data, out, pairs, k, end - k);
 }
 
 // Defined in pair_forces.hpp, which includes this header.
@@ -387,19 +397,20 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
   const LaneData data = lane_data(s);
   const LaneSink<Skipping, true> out{data.f, data.t, skip, stored_force, stored_torque};
   State* const history = &list.state[0];
+  const ListData pairs = list_data(list);
   const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5);
   for (std::size_t k = begin; k < end; k += 4) {
     const std::size_t m = end - k < 4 ? end - k : 4;
     if constexpr (rotating_domain<Domain>::value) {
       bool seam = false;
       for (std::size_t l = 0; l < m; ++l)
-        seam |= list.image[k + l] != Domain::identity;
+        seam |= pairs.image[k + l] != Domain::identity;
       if (seam) {
         scalar_block(model, p, list, box, k, k + m, dt, events, out);
         continue;
       }
     }
-    const LaneBlock b = lane_block(list, k, m);
+    const LaneBlock b = lane_block(pairs, k, m);
     const LanePairs g = lane_pairs_load(data, b);
     __m256d wi[4], wj[4];
     bool bonded[4];

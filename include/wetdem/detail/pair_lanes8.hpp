@@ -20,14 +20,13 @@ struct LaneBlock8 {
   Index i[8], j[8];
   const ImageCode* image;
 };
-template <class State>
-WETDEM_INLINE LaneBlock8 lane_block8(const PairList<State>& list, std::size_t k) {
+WETDEM_INLINE LaneBlock8 lane_block8(const ListData& list, std::size_t k) {
   LaneBlock8 b;
   for (std::size_t l = 0; l < 8; ++l) {
     b.i[l] = list.i[k + l];
     b.j[l] = list.j[k + l];
   }
-  b.image = &list.image[k];
+  b.image = list.image + k;
   return b;
 }
 
@@ -180,9 +179,10 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
   const LaneData data = lane_data(s);
   const LaneSink<Skipping, false> out{data.f, data.t, skip, stored, nullptr};
   const ShiftLanes8 shifts = shift_lanes8(data);
+  const ListData pairs = list_data(list);
   std::size_t k = begin;
   for (; k + 8 <= end; k += 8) {
-    const LaneBlock8 b = lane_block8(list, k);
+    const LaneBlock8 b = lane_block8(pairs, k);
     __m256d F[8];
     if (lane_forces8(model, data, shifts, b, F)) {
       const __m256d zero = _mm256_setzero_pd();
@@ -194,9 +194,9 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
     }
   }
   for (; k + 4 <= end; k += 4)
-    lane_pairs_block(model, data, out, list, k, 4);
+    lane_pairs_block(model, data, out, pairs, k, 4);
   if (k < end)
-    lane_pairs_block(model, data, out, list, k, end - k);
+    lane_pairs_block(model, data, out, pairs, k, end - k);
 }
 
 /// lane_pairs_tangential with eight pairs per block (Model::lanes8_tangential).
@@ -211,18 +211,19 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
   State* const history = &list.state[0];
   const Lane8 zero = lane8(0.0), half = lane8(0.5);
   const ShiftLanes8 shifts = shift_lanes8(data);
+  const ListData pairs = list_data(list);
   std::size_t k = begin;
   for (; k + 8 <= end; k += 8) {
     if constexpr (rotating_domain<Domain>::value) {
       bool seam = false;
       for (std::size_t l = 0; l < 8; ++l)
-        seam |= list.image[k + l] != Domain::identity;
+        seam |= pairs.image[k + l] != Domain::identity;
       if (seam) {
         scalar_block(model, p, list, box, k, k + 8, dt, events, out);
         continue;
       }
     }
-    const LaneBlock8 b = lane_block8(list, k);
+    const LaneBlock8 b = lane_block8(pairs, k);
     const LanePairs8 g = lane_pairs_load8(data, shifts, b);
     State* st[8];
     int bonded = 0;
