@@ -90,6 +90,13 @@ std::size_t check_kernels(const Dry& model, unsigned seed) {
       evaluate_pairs(model, s.p, nl, s.box, 1e-5, none, buffers, threads);
       CHECK(same_bits(s.p.f, one_pair));
     }
+    // Shares far from even: the sums per particle do not depend on where shares end.
+    const std::size_t n = list.size();
+    nl.incidence(s.p.size()).split({0, n / 7, n});
+    s.p.reset_forces(g);
+    evaluate_pairs(model, s.p, nl, s.box, 1e-5, none, buffers, 2);
+    CHECK(nl.incidence(s.p.size()).bounds()[1] == n / 7);
+    CHECK(same_bits(s.p.f, one_pair));
   }
   detail::wide_lanes_enabled() = true;
   return list.size() % 8;
