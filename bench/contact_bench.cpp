@@ -20,10 +20,9 @@
 //                                   the three storage orders on the bed tiled 3 x 3 (90,000
 //                                   spheres, beyond the caches); 100 steps per repetition
 //   BM_Step/wet_friction_large_threads:2
-//                                   the large bed on two threads: the share boundaries cut
-//                                   through the same kind of layer, so the particles both
-//                                   threads touch are a third as large a fraction as in the
-//                                   small bed
+//                                   the large bed on two threads (memory-bound, unlike the
+//                                   small bed; the share boundary is one layer of particles
+//                                   in both)
 //   BM_Step/dry_friction_handwritten
 //                                   the dry frictional step written out by hand (plain arrays,
 //                                   own contact law, floor and integrator; the library's
