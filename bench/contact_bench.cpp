@@ -217,8 +217,6 @@ void BM_Machine_peak_flops(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * rounds * chains * 2);
 }
 
-/// STREAM triad a = b + s c over three arrays of n doubles; bytes counted as STREAM does (3 x 8
-/// per element: two loads, one store). n = 8k (all in L1/L2) and n = 8M (in DRAM).
 /// How long a cache line takes to move from one core to another: two threads take turns
 /// advancing one shared counter, each spinning until it sees the other's step, so that every
 /// step is one handover of the line. items = handovers; ns_one_way = wall time per handover.
@@ -251,6 +249,8 @@ void BM_Machine_core_to_core(benchmark::State& state) {
   state.counters["ns_one_way"] = wall * 1e9 / double(state.iterations() * 2 * rounds);
 }
 
+/// STREAM triad a = b + s c over three arrays of n doubles; bytes counted as STREAM does (3 x 8
+/// per element: two loads, one store). n = 8k (all in L1/L2) and n = 8M (in DRAM).
 void BM_Machine_triad(benchmark::State& state) {
   const std::size_t n = std::size_t(state.range(0));
   std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
