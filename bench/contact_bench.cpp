@@ -1,7 +1,8 @@
 // Contact-model benchmarks on a dense, settled, polydisperse bed (bench_scene.hpp).
 //
 //   BM_ContactKernel/<composition>  one evaluate_pairs over the whole pair list (forces reset
-//                                   first, list not rebuilt); items = touching contacts
+//                                   first, torques too where the model has them, as in a step;
+//                                   list not rebuilt); items = touching contacts
 //   BM_ContactKernel/<dry|dry_friction>_independent/real_time/threads:2
 //                                   two threads, each evaluating its own copy (nothing shared):
 //                                   the most two threads of this machine can give; items summed
@@ -123,7 +124,7 @@ template <class Model> void BM_ContactKernel(benchmark::State& state) {
   // Warm-up: bridges form on every touching pair (formation volume 20 nl), friction springs get
   // their first elongation, and the data is brought into cache as in a running simulation.
   for (int k = 0; k < 3; ++k) {
-    p.reset_forces(gravity);
+    p.reset_forces(gravity, 1, Model::rotation);
     sink.clear();
     wetdem::evaluate_pairs(model, p, list, box, dt, sink);
   }
@@ -135,7 +136,7 @@ template <class Model> void BM_ContactKernel(benchmark::State& state) {
 
   const double t0 = thread_cpu_seconds();
   for (auto _ : state) {
-    p.reset_forces(gravity);
+    p.reset_forces(gravity, 1, Model::rotation);
     sink.clear();
     wetdem::evaluate_pairs(model, p, list, box, dt, sink);
     benchmark::DoNotOptimize(p.f.data());
@@ -173,7 +174,7 @@ void BM_KernelFloor(benchmark::State& state) {
   const std::size_t touching = touching_pairs(p, list, box);
   const T c = T(1e-3);
   auto pass = [&] {
-    p.reset_forces(gravity);
+    p.reset_forces(gravity, 1, Dry::rotation);
     for (std::size_t k = 0; k < list.size(); ++k) {
       const wetdem::Index i = list.i[k], j = list.j[k];
       const Vec3<T> d = box.image_position(list.image[k], p.x[j]) - p.x[i];

@@ -407,6 +407,43 @@ TEST_CASE("dry frictional cluster conserves linear and angular momentum", "[coll
   CHECK(run.ke_ratio < 0.9);
 }
 
+// A frictionless scene runs with Rotation::off (ContactModel::rotation): no torques are reset and
+// no spins kicked. Its physics says the same: central forces exert no torque about a sphere's
+// centre, so every spin must stay exactly what it was, while momentum is conserved as before.
+TEST_CASE("frictionless cluster keeps every spin and conserves momentum", "[collision]") {
+  using Model = wetdem::ContactModel<Normal>;
+  STATIC_REQUIRE(Model::rotation == wetdem::Rotation::off);
+  STATIC_REQUIRE(wetdem::ContactModel<Normal, Friction>::rotation == wetdem::Rotation::on);
+  const ClusterRun run = collapse_cluster(Model{Normal(Normal::Params{120.0, 5e-3})}, 4000);
+  CAPTURE(run.dP_rel, run.dL_rel, run.spin_change_rel, run.ke_ratio, run.touched_pairs);
+  CHECK(run.spin_change_rel == 0.0);
+  CHECK(run.dP_rel < 1e-12);
+  CHECK(run.dL_rel < 1e-12);
+  CHECK(run.touched_pairs >= 100);
+  CHECK(run.ke_ratio < 0.9);
+}
+
+// What Rotation::off skips, on the building blocks: reset_forces leaves torques as they are,
+// the kick leaves spins alone; with Rotation::on both act (w += h tau / I).
+TEST_CASE("Rotation::off leaves torques and spins alone, Rotation::on updates them",
+          "[collision]") {
+  wetdem::Particles<> p;
+  p.add(V3(0.0, 0.0, 0.0), 1e-3, kRho, wetdem::Motion::free, V3(0.1, 0.0, 0.0), V3(1.0, 2.0, 3.0));
+  const V3 g(0.0, 0.0, -9.81), tau(1e-9, -2e-9, 3e-9), w0 = p.w[0];
+  const double h = 1e-5;
+  p.torque[0] = tau;
+  p.reset_forces(g, 1, wetdem::Rotation::off);
+  CHECK(p.torque[0] == tau);
+  CHECK(p.f[0] == p.m[0] * g);
+  wetdem::VelocityVerlet<>::kick(p, h, 1, wetdem::Rotation::off);
+  CHECK(p.w[0] == w0);
+  CHECK(p.v[0].isApprox(V3(0.1, 0.0, -9.81 * h), 1e-14));
+  wetdem::VelocityVerlet<>::kick(p, h, 1, wetdem::Rotation::on);
+  CHECK(p.w[0].isApprox(w0 + (h / p.inertia(0)) * tau, 1e-14));
+  p.reset_forces(g);
+  CHECK(p.torque[0] == V3::Zero());
+}
+
 TEST_CASE("wet frictional cluster conserves linear and angular momentum", "[collision]") {
   using Model = wetdem::ContactModel<Normal, Capillary, Friction>;
   Capillary::Params wet;

@@ -38,6 +38,12 @@ using ParticleId = std::uint32_t;
 /// allocate nothing.
 struct NoState {};
 
+/// Whether a scene's particles turn. Only a tangential law makes torques, so in a scene without
+/// one (ContactModel::rotation is off) spins never change and torques stay 0:
+/// with Rotation::off, Particles::reset_forces leaves the torques alone and VelocityVerlet leaves
+/// the spins alone, and such a scene pays for neither (about 7 us of a 10,000-sphere step).
+enum class Rotation : bool { off, on };
+
 /// pi in the scene's scalar type.
 template <class T> inline constexpr T pi = T(3.141592653589793238462643383279502884L);
 

@@ -181,6 +181,8 @@ public:
   /// True when some law produces tangential force (torques are then applied).
   static constexpr bool has_tangential =
       ((detail::reads_normal<Laws>::value || detail::tangential<Laws>::value) || ...);
+  /// Whether particles of this model's scenes turn: only tangential forces make torques.
+  static constexpr Rotation rotation = has_tangential ? Rotation::on : Rotation::off;
 
   /// True when the pair kernel may evaluate four contacts at once: no law keeps history, bonds,
   /// reaches across gaps or pushes tangentially, and every law gives its normal force through

@@ -101,11 +101,13 @@ public:
 
   T max_radius() const { return r.empty() ? T(0) : *std::max_element(r.begin(), r.end()); }
 
-  /// Sets every force to gravity (m g on free particles, nothing on others) and every torque to 0.
-  /// Written on the arrays as flat doubles with gravity's components in locals: through the
-  /// vectors the compiler must assume that each store may change gravity or the arrays'
-  /// pointers, and the flat loops vectorise (20 % faster than one loop over 3-vectors).
-  void reset_forces(const vec& gravity, int threads = 1) {
+  /// Sets every force to gravity (m g on free particles, nothing on others) and, unless rotation
+  /// is off, every torque to 0 (with Rotation::off torques are left alone: nothing has written
+  /// them, so they are still 0). Written on the arrays as flat doubles with gravity's components
+  /// in locals: through the vectors the compiler must assume that each store may change gravity
+  /// or the arrays' pointers, and the flat loops vectorise (20 % faster than one loop over
+  /// 3-vectors).
+  void reset_forces(const vec& gravity, int threads = 1, Rotation rotation = Rotation::on) {
     static_assert(sizeof(vec) == 3 * sizeof(T), "3-vectors stored as three scalars");
     const std::size_t n = size();
     if (n == 0)
@@ -118,7 +120,7 @@ public:
     const T* const mass = m.data();
     const T* const inv = inv_m.data();
     T* const force = f[0].data();
-    T* const turn = torque[0].data();
+    T* const turn = rotation == Rotation::on ? torque[0].data() : nullptr;
     [[maybe_unused]] const int nt = detail::usable_threads(threads);
     WETDEM_PARALLEL_FOR(nt)
     for (int t = 0; t < nt; ++t) {
@@ -128,8 +130,9 @@ public:
         for (int d = 0; d < 3; ++d)
           force[3 * i + d] = moves ? mass[i] * g[d] : T(0);
       }
-      for (std::size_t k = 3 * mine.begin; k < 3 * mine.end; ++k)
-        turn[k] = T(0);
+      if (turn)
+        for (std::size_t k = 3 * mine.begin; k < 3 * mine.end; ++k)
+          turn[k] = T(0);
     }
   }
 

@@ -120,7 +120,7 @@ public:
       check_time_step();
       compute_forces(true, T(0));
     }
-    VelocityVerlet<T>::first_half(particles_, params_.dt, params_.threads);
+    VelocityVerlet<T>::first_half(particles_, params_.dt, params_.threads, Model::rotation);
     walls_.move(params_.dt);
     const bool rebuild = neighbors_.needs_rebuild(particles_, walls_.travel(), params_.threads);
     if (rebuild) {
@@ -129,7 +129,7 @@ public:
       wall_events_.clear();
     }
     compute_forces(rebuild, params_.dt);
-    VelocityVerlet<T>::second_half(particles_, params_.dt, params_.threads);
+    VelocityVerlet<T>::second_half(particles_, params_.dt, params_.threads, Model::rotation);
     time_ += params_.dt;
     ++steps_;
   }
@@ -207,7 +207,7 @@ private:
   void compute_forces(bool rebuild, T dt) {
     if (rebuild)
       detect();
-    particles_.reset_forces(params_.gravity, params_.threads);
+    particles_.reset_forces(params_.gravity, params_.threads, Model::rotation);
     const std::size_t pair_seen = pair_events_.size(), wall_seen = wall_events_.size();
     evaluate_pairs(model_, particles_, neighbors_, domain_, dt, pair_events_, pair_buffers_,
                    params_.threads);

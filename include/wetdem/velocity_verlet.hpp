@@ -12,13 +12,14 @@
 
 namespace wetdem {
 
+/// Every function takes the scene's Rotation: with Rotation::off (no tangential law, so no
+/// torques) spins are left alone instead of being kicked by zero torques.
 template <class T = double> struct VelocityVerlet {
-  static void kick(Particles<T>& p, T h, int threads = 1) {
-    const std::size_t n = p.size();
-    [[maybe_unused]] const int nt = detail::usable_threads(threads);
-    WETDEM_PARALLEL_FOR(nt)
-    for (std::size_t k = 0; k < n; ++k)
-      kick_one(p, k, h);
+  static void kick(Particles<T>& p, T h, int threads = 1, Rotation rotation = Rotation::on) {
+    if (rotation == Rotation::on)
+      sweep<true, false>(p, h, T(0), threads);
+    else
+      sweep<false, false>(p, h, T(0), threads);
   }
   static void drift(Particles<T>& p, T dt, int threads = 1) {
     const std::size_t n = p.size();
@@ -29,22 +30,31 @@ template <class T = double> struct VelocityVerlet {
   }
   /// kick(dt/2) then drift(dt), fused into one pass over the particles (the same arithmetic per
   /// particle, so the same result, with one sweep through memory instead of two).
-  static void first_half(Particles<T>& p, T dt, int threads = 1) {
+  static void first_half(Particles<T>& p, T dt, int threads = 1, Rotation rotation = Rotation::on) {
+    if (rotation == Rotation::on)
+      sweep<true, true>(p, T(0.5) * dt, dt, threads);
+    else
+      sweep<false, true>(p, T(0.5) * dt, dt, threads);
+  }
+  static void second_half(Particles<T>& p, T dt, int threads = 1,
+                          Rotation rotation = Rotation::on) {
+    kick(p, T(0.5) * dt, threads, rotation);
+  }
+
+private:
+  /// Kicks by h (spins too when Spin), then with Drift moves by dt.
+  template <bool Spin, bool Drift>
+  static void sweep(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads) {
     const std::size_t n = p.size();
-    const T h = T(0.5) * dt;
     [[maybe_unused]] const int nt = detail::usable_threads(threads);
     WETDEM_PARALLEL_FOR(nt)
     for (std::size_t k = 0; k < n; ++k) {
-      kick_one(p, k, h);
-      p.x[k] += dt * p.v[k];
+      p.v[k] += (h * p.inv_m[k]) * p.f[k];
+      if constexpr (Spin)
+        p.w[k] += (h * p.inv_I[k]) * p.torque[k];
+      if constexpr (Drift)
+        p.x[k] += dt * p.v[k];
     }
-  }
-  static void second_half(Particles<T>& p, T dt, int threads = 1) { kick(p, T(0.5) * dt, threads); }
-
-private:
-  static WETDEM_INLINE void kick_one(Particles<T>& p, std::size_t k, T h) {
-    p.v[k] += (h * p.inv_m[k]) * p.f[k];
-    p.w[k] += (h * p.inv_I[k]) * p.torque[k];
   }
 };
 
