@@ -102,8 +102,9 @@ public:
   T max_radius() const { return r.empty() ? T(0) : *std::max_element(r.begin(), r.end()); }
 
   /// Sets every force to gravity (m g on free particles, nothing on others) and, unless rotation
-  /// is off, every torque to 0 (with Rotation::off torques are left alone: nothing has written
-  /// them, so they are still 0). Written on the arrays as flat doubles with gravity's components
+  /// is off, every torque to 0. With Rotation::off the torques are left as they are: in a scene
+  /// without a tangential law nothing writes them and, the integrator leaving spins alone too,
+  /// nothing reads them. Written on the arrays as flat doubles with gravity's components
   /// in locals: through the vectors the compiler must assume that each store may change gravity
   /// or the arrays' pointers, and the flat loops vectorise (20 % faster than one loop over
   /// 3-vectors).
