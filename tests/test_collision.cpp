@@ -444,6 +444,34 @@ TEST_CASE("Rotation::off leaves torques and spins alone, Rotation::on updates th
   CHECK(p.torque[0] == V3::Zero());
 }
 
+// The driver itself runs a frictionless scene with Rotation::off: a torque put on the particles
+// by hand is neither cleared by the force reset nor applied to the spins, through a collision.
+TEST_CASE("Simulation of a frictionless scene neither clears nor applies torques", "[collision]") {
+  using Model = wetdem::ContactModel<Normal>;
+  using Sim = wetdem::Simulation<Model>;
+  Sim::Params params;
+  params.dt = analytic(120.0, 5e-3, 0.5 * sphere_mass(1e-3)).t_c / 50.0;
+  params.gravity = V3::Zero();
+  Sim sim(Model{Normal(Normal::Params{120.0, 5e-3})}, params, wetdem::Box<>());
+  auto& p = sim.particles();
+  p.add(V3(-1.2e-3, 0.0, 0.0), 1e-3, kRho, wetdem::Motion::free, V3(0.1, 0.0, 0.0),
+        V3(5.0, -3.0, 2.0));
+  p.add(V3(1.2e-3, 0.0, 0.0), 1e-3, kRho, wetdem::Motion::free, V3(-0.1, 0.0, 0.0),
+        V3(-1.0, 4.0, 7.0));
+  const V3 marker[2] = {V3(1e-6, 2e-6, 3e-6), V3(-4e-6, 5e-6, -6e-6)};
+  const V3 w0[2] = {p.w[0], p.w[1]};
+  p.torque[0] = marker[0];
+  p.torque[1] = marker[1];
+  for (int s = 0; s < 2000; ++s)
+    sim.step();
+  CHECK(p.v[0][0] < 0.0); // they collided and rebounded
+  CHECK(p.v[1][0] > 0.0);
+  for (int a = 0; a < 2; ++a) {
+    CHECK(p.torque[a] == marker[a]);
+    CHECK(p.w[a] == w0[a]);
+  }
+}
+
 TEST_CASE("wet frictional cluster conserves linear and angular momentum", "[collision]") {
   using Model = wetdem::ContactModel<Normal, Capillary, Friction>;
   Capillary::Params wet;

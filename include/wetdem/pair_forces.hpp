@@ -204,9 +204,10 @@ template <class T, class Sink> struct PairForceBuffers {
   }
 
 private:
-  /// Sized with a quarter to spare: lists grow by a few pairs at later rebuilds, and each
-  /// reallocation of these megabytes (zeroed, and new pages faulted in) cost a 10,000-sphere
-  /// step on two threads 9 ms, 5 % of a benchmark run of 400 steps.
+  /// Sized with a quarter to spare: lists grow by a few pairs at later rebuilds, and growing
+  /// from an exact fit reallocated these megabytes (zeroed, new pages faulted in) at the first
+  /// such rebuild: 9 ms once per run for the 10,000-sphere bed on two threads, which is 5 % of a
+  /// 400-step benchmark run (nothing in a long run).
   static void grow(std::vector<Vec3<T>>& v, std::size_t n) {
     if (n > v.capacity())
       v.reserve(n + n / 4);

@@ -30,7 +30,7 @@ public:
   std::vector<vec> v;      ///< velocity [m/s]
   std::vector<vec> w;      ///< angular velocity [rad/s]
   std::vector<vec> f;      ///< force [N], rebuilt every step
-  std::vector<vec> torque; ///< torque [N m], rebuilt every step
+  std::vector<vec> torque; ///< torque [N m], rebuilt every step (with Rotation::on)
   std::vector<T> r;        ///< radius [m]
   std::vector<T> m;        ///< mass [kg]
   std::vector<T> inv_m;    ///< 1/m for free particles, 0 for fixed and kinematic ones
@@ -102,12 +102,12 @@ public:
   T max_radius() const { return r.empty() ? T(0) : *std::max_element(r.begin(), r.end()); }
 
   /// Sets every force to gravity (m g on free particles, nothing on others) and, unless rotation
-  /// is off, every torque to 0. With Rotation::off the torques are left as they are: in a scene
-  /// without a tangential law nothing writes them and, the integrator leaving spins alone too,
-  /// nothing reads them. Written on the arrays as flat doubles with gravity's components
-  /// in locals: through the vectors the compiler must assume that each store may change gravity
-  /// or the arrays' pointers, and the flat loops vectorise (20 % faster than one loop over
-  /// 3-vectors).
+  /// is off, every torque to 0. With Rotation::off the torques are left as they are: the library
+  /// writes none in a scene without a tangential law (pair or wall), and the integrator with
+  /// Rotation::off reads none; a torque your own code adds would stay, and turn nothing. Written on
+  /// the arrays as flat doubles with gravity's components in locals: through the vectors the
+  /// compiler must assume that each store may change gravity or the arrays' pointers, and the flat
+  /// loops vectorise (20 % faster than one loop over 3-vectors).
   void reset_forces(const vec& gravity, int threads = 1, Rotation rotation = Rotation::on) {
     static_assert(sizeof(vec) == 3 * sizeof(T), "3-vectors stored as three scalars");
     const std::size_t n = size();
