@@ -16,10 +16,7 @@ namespace wetdem {
 /// torques) spins are left alone instead of being kicked by zero torques.
 template <class T = double> struct VelocityVerlet {
   static void kick(Particles<T>& p, T h, int threads = 1, Rotation rotation = Rotation::on) {
-    if (rotation == Rotation::on)
-      sweep<true, false>(p, h, T(0), threads);
-    else
-      sweep<false, false>(p, h, T(0), threads);
+    sweep<false>(p, h, T(0), threads, rotation);
   }
   static void drift(Particles<T>& p, T dt, int threads = 1) {
     const std::size_t n = p.size();
@@ -31,10 +28,7 @@ template <class T = double> struct VelocityVerlet {
   /// kick(dt/2) then drift(dt), fused into one pass over the particles (the same arithmetic per
   /// particle, so the same result, with one sweep through memory instead of two).
   static void first_half(Particles<T>& p, T dt, int threads = 1, Rotation rotation = Rotation::on) {
-    if (rotation == Rotation::on)
-      sweep<true, true>(p, T(0.5) * dt, dt, threads);
-    else
-      sweep<false, true>(p, T(0.5) * dt, dt, threads);
+    sweep<true>(p, T(0.5) * dt, dt, threads, rotation);
   }
   static void second_half(Particles<T>& p, T dt, int threads = 1,
                           Rotation rotation = Rotation::on) {
@@ -42,9 +36,17 @@ template <class T = double> struct VelocityVerlet {
   }
 
 private:
-  /// Kicks by h (spins too when Spin), then with Drift moves by dt.
+  /// One pass over the particles: kicks by h (spins too with Rotation::on), then with Drift moves
+  /// by dt. The rotation is turned into a template argument here, once per pass.
+  template <bool Drift>
+  static void sweep(Particles<T>& p, T h, T dt, int threads, Rotation rotation) {
+    if (rotation == Rotation::on)
+      pass<true, Drift>(p, h, dt, threads);
+    else
+      pass<false, Drift>(p, h, dt, threads);
+  }
   template <bool Spin, bool Drift>
-  static void sweep(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads) {
+  static void pass(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads) {
     const std::size_t n = p.size();
     [[maybe_unused]] const int nt = detail::usable_threads(threads);
     WETDEM_PARALLEL_FOR(nt)
