@@ -275,11 +275,7 @@ public:
   /// order from zero exactly as evaluate() accumulates ContactForce::normal (models with
   /// `lanes_normal`).
   template <class V> WETDEM_INLINE V normal_force(const V& overlap, const V& rate) const {
-    V normal(T(0));
-    std::apply(
-        [&](const auto&... law) { ((normal = normal + law.normal_force(overlap, rate)), ...); },
-        laws_);
-    return normal;
+    return normal_sum(overlap, rate, std::index_sequence_for<Laws...>{});
   }
 
 #if WETDEM_HAS_LANES
@@ -343,6 +339,14 @@ public:
   }
 
 private:
+  /// The laws' normal forces summed in law order from zero (no lambda: GCC may keep one out of
+  /// line in a large kernel, a call per block).
+  template <class V, std::size_t... I>
+  WETDEM_INLINE V normal_sum(const V& overlap, const V& rate, std::index_sequence<I...>) const {
+    V normal(T(0));
+    ((normal = normal + std::get<I>(laws_).normal_force(overlap, rate)), ...);
+    return normal;
+  }
   template <class F, std::size_t... I>
   void each_impl(F&& fn, state_type& s, std::index_sequence<I...>) const {
     (fn(std::get<I>(laws_), std::get<I>(s)), ...);

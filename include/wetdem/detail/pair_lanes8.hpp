@@ -152,26 +152,34 @@ WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_normal8(const LaneVec8& d, Lane8 dist)
           _mm512_mask_mul_pd(one, apart, d.z, inv)};
 }
 
-/// lane_forces on eight pairs: false when none touches.
-template <class Model>
-WETDEM_AVX512 WETDEM_INLINE bool lane_forces8(const Model& model, const LaneData& s,
-                                              const ShiftLanes8& sh, const LaneBlock8& b,
-                                              __m256d F[8]) {
+/// The first half of lane_forces on eight pairs: which touch, their normals and overlaps.
+struct LaneGeometry8 {
+  LaneVec8 n;
+  Lane8 overlap;
+  Mask8 touch;
+};
+WETDEM_AVX512 WETDEM_INLINE LaneGeometry8 lane_geometry8(const LaneData& s, const ShiftLanes8& sh,
+                                                         const LaneBlock8& b) {
   const LanePairs8 g = lane_pairs_load8(s, sh, b);
-  const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
-  const Mask8 touch = lanes_less(d2, act * act);
-  if (touch == 0)
-    return false;
-  const Lane8 zero = lane8(0.0), on = _mm512_maskz_mov_pd(touch, lane8(1.0));
-  const Lane8 dist = lane_sqrt(d2);
-  const LaneVec8 n = lane_normal8(g.d, dist);
-  const Lane8 vn = lane_dot8(lane_relative_velocity8(s, b), n);
-  const Lane8 fn = normal_force8(model, act - dist, vn);
-  lane_records8({on * (zero - fn * n.x), on * (zero - fn * n.y), on * (zero - fn * n.z)}, F);
-  return true;
+  const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act, dist = lane_sqrt(d2);
+  return {lane_normal8(g.d, dist), act - dist, lanes_less(d2, act * act)};
+}
+/// The second half: the pairs' forces as records (zero where they do not touch).
+template <class Model>
+WETDEM_AVX512 WETDEM_INLINE void lane_forces8(const Model& model, const LaneData& s,
+                                              const LaneBlock8& b, const LaneGeometry8& g,
+                                              __m256d F[8]) {
+  const Lane8 zero = lane8(0.0), on = _mm512_maskz_mov_pd(g.touch, lane8(1.0));
+  const Lane8 vn = lane_dot8(lane_relative_velocity8(s, b), g.n);
+  const Lane8 fn = normal_force8(model, g.overlap, vn);
+  lane_records8({on * (zero - fn * g.n.x), on * (zero - fn * g.n.y), on * (zero - fn * g.n.z)}, F);
 }
 
-/// lane_pairs with eight pairs per block (Model::lanes8_normal).
+/// lane_pairs with eight pairs per block (Model::lanes8_normal). Each turn of the loop takes the
+/// next block's geometry before this block's forces: the loop is bound by how far ahead the
+/// processor looks, and so the next block's square root and division run while this block's
+/// forces are formed and added (6-8 % faster than one block at a time). The geometry of a block
+/// where nothing touches costs its square root and division, which the blocks that touch need.
 template <bool Skipping, class Model, class State>
 WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<State>& list,
                                std::size_t begin, std::size_t end, const std::uint8_t* skip,
@@ -181,16 +189,23 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
   const ShiftLanes8 shifts = shift_lanes8(data);
   const ListData pairs = list_data(list);
   std::size_t k = begin;
-  for (; k + 8 <= end; k += 8) {
-    const LaneBlock8 b = lane_block8(pairs, k);
-    __m256d F[8];
-    if (lane_forces8(model, data, shifts, b, F)) {
-      const __m256d zero = _mm256_setzero_pd();
-      for (std::size_t l = 0; l < 8; ++l)
-        out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
-    } else if constexpr (Skipping) {
-      for (std::size_t l = 0; l < 8; ++l)
-        out.put_none(k + l, b.i[l], b.j[l]);
+  if (k + 8 <= end) {
+    LaneGeometry8 g = lane_geometry8(data, shifts, lane_block8(pairs, k));
+    for (; k + 8 <= end; k += 8) {
+      const std::size_t ahead = k + 16 <= end ? k + 8 : k; // the last block: itself again
+      const LaneGeometry8 next = lane_geometry8(data, shifts, lane_block8(pairs, ahead));
+      const LaneBlock8 b = lane_block8(pairs, k);
+      if (g.touch != 0) {
+        __m256d F[8];
+        lane_forces8(model, data, b, g, F);
+        const __m256d zero = _mm256_setzero_pd();
+        for (std::size_t l = 0; l < 8; ++l)
+          out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
+      } else if constexpr (Skipping) {
+        for (std::size_t l = 0; l < 8; ++l)
+          out.put_none(k + l, b.i[l], b.j[l]);
+      }
+      g = next;
     }
   }
   for (; k + 4 <= end; k += 4)
