@@ -178,8 +178,8 @@ WETDEM_AVX512 WETDEM_INLINE void lane_forces8(const Model& model, const LaneData
 /// lane_pairs with eight pairs per block (Model::lanes8_normal). Each turn of the loop takes the
 /// next block's geometry before this block's forces: the loop is bound by how far ahead the
 /// processor looks, and so the next block's square root and division run while this block's
-/// forces are formed and added (6-8 % faster than one block at a time). The geometry of a block
-/// where nothing touches costs its square root and division, which the blocks that touch need.
+/// forces are formed and added (3-5 % faster than one block at a time in the benchmark, 2-7 % in
+/// an A/B probe). A block where nothing touches pays its square root and division for it.
 template <bool Skipping, class Model, class State>
 WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<State>& list,
                                std::size_t begin, std::size_t end, const std::uint8_t* skip,
