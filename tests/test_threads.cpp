@@ -7,7 +7,9 @@
 
 #include "catch_compat.hpp"
 
+#include <algorithm>
 #include <cstring>
+#include <numeric>
 #include <random>
 #include <vector>
 
@@ -147,4 +149,99 @@ TEST_CASE("the threaded kernel's split marks exactly the particles two threads s
     CHECK(marked > 0);
     CHECK(marked < p.size() / 2); // a thin slice near the share boundaries
   }
+}
+
+namespace {
+/// Feeds `windows` windows of calls to a ShareBalance whose threads take cost[t] seconds per
+/// item (n items), as evaluate_pairs does: new bounds when asked, one record per thread per call.
+std::vector<std::size_t> run_balance(detail::ShareBalance& balance, std::vector<double> cost,
+                                     std::size_t n, int windows) {
+  const int nt = int(cost.size());
+  balance.prepare(nt);
+  std::vector<std::size_t> b = balance.bounds(n, nt);
+  for (int call = 0; call < windows * detail::ShareBalance::window; ++call) {
+    if (balance.pending())
+      b = balance.bounds(n, nt);
+    for (int t = 0; t < nt; ++t)
+      balance.record(t, double(b[std::size_t(t) + 1] - b[std::size_t(t)]) * cost[std::size_t(t)]);
+    balance.update();
+  }
+  return b;
+}
+/// Largest difference between the threads' times for their shares, relative to the mean.
+double time_spread(const std::vector<std::size_t>& b, const std::vector<double>& cost) {
+  std::vector<double> time;
+  for (std::size_t t = 0; t < cost.size(); ++t)
+    time.push_back(double(b[t + 1] - b[t]) * cost[t]);
+  const double mean = std::accumulate(time.begin(), time.end(), 0.0) / double(time.size());
+  return (*std::max_element(time.begin(), time.end()) -
+          *std::min_element(time.begin(), time.end())) /
+         mean;
+}
+} // namespace
+
+TEST_CASE("the pair shares follow the threads' measured speeds", "[threads]") {
+  const std::size_t n = 90000;
+  SECTION("equal speeds keep even shares") {
+    detail::ShareBalance balance;
+    const auto b = run_balance(balance, {1e-9, 1.04e-9}, n, 10); // within the 5 % tolerance
+    CHECK(b == std::vector<std::size_t>{0, n / 2, n});
+    CHECK_FALSE(balance.pending());
+  }
+  SECTION("a thread half as fast gets a third: both finish together") {
+    detail::ShareBalance balance;
+    const auto b = run_balance(balance, {2e-9, 1e-9}, n, 12);
+    // Equal times: f0 * 2 = (1 - f0) * 1, so f0 = 1/3; the balance stops within its 5 %.
+    CHECK(time_spread(b, {2e-9, 1e-9}) <= 0.05);
+    CHECK(b[1] == Approx(n / 3.0).epsilon(0.05));
+    CHECK(b.front() == 0);
+    CHECK(b.back() == n);
+  }
+  SECTION("three threads share in proportion to their speeds") {
+    detail::ShareBalance balance;
+    const auto b = run_balance(balance, {3e-9, 1.5e-9, 1e-9}, n, 16); // speeds 1 : 2 : 3
+    CHECK(time_spread(b, {3e-9, 1.5e-9, 1e-9}) <= 0.05);
+    CHECK(double(b[1]) == Approx(n / 6.0).epsilon(0.05));
+    CHECK(double(b[2] - b[1]) == Approx(n / 3.0).epsilon(0.05));
+    CHECK(b[3] == n);
+  }
+  SECTION("a stalled window cannot starve a thread") {
+    detail::ShareBalance balance;
+    run_balance(balance, {1e-9, 1e-3}, n, 30); // thread 1 a million times slower
+    CHECK(balance.fractions()[1] > 0.04);      // a tenth of an even share, renormalised
+  }
+}
+
+TEST_CASE("shares moved by the balance leave the forces bitwise unchanged", "[threads]") {
+  // The threaded kernel with the shares the balance chose for a thread three times as slow as
+  // the other: the same bits as the serial kernel, history and all.
+  using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Particles<> p;
+  for (int k = 0; k < 2000; ++k)
+    p.add(Vec3<double>(u(rng), u(rng), u(rng)) * 0.016, 0.5e-3 * (1.0 + u(rng)), 2000.0,
+          Motion::free, Vec3<double>(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.1,
+          Vec3<double>(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
+  const Box<> box(Vec3<double>::Zero(), Vec3<double>(0.016, 0.016, 0.016), true, true);
+  const Wet model;
+  NeighborList<Wet> serial(0.2e-3, model.reach()), threaded(0.2e-3, model.reach());
+  serial.rebuild(p, box);
+  threaded.rebuild(p, box);
+  Particles<> q = p;
+  ContactEvents<double> ev_serial, ev_threaded;
+  PairForceBuffers<double, ContactEvents<double>> buffers;
+  const std::size_t n = threaded.pairs().size();
+  run_balance(buffers.balance, {3e-9, 1e-9}, n, 12);
+  for (int call = 0; call < 3; ++call) {
+    p.reset_forces(Vec3<double>(0, 0, -9.81));
+    q.reset_forces(Vec3<double>(0, 0, -9.81));
+    evaluate_pairs(model, p, serial.pairs(), box, 1e-5, ev_serial);
+    evaluate_pairs(model, q, threaded, box, 1e-5, ev_threaded, buffers, 2);
+    const auto& bounds = threaded.incidence(q.size()).bounds();
+    CHECK(double(bounds[1]) == Approx(n / 4.0).epsilon(0.08)); // 1/4 for the slow thread
+    CHECK(std::memcmp(p.f.data(), q.f.data(), p.size() * sizeof(p.f[0])) == 0);
+    CHECK(std::memcmp(p.torque.data(), q.torque.data(), p.size() * sizeof(p.torque[0])) == 0);
+  }
+  CHECK(ev_serial.size() == ev_threaded.size());
 }

@@ -195,6 +195,9 @@ void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model
 template <class T, class Sink> struct PairForceBuffers {
   std::vector<Vec3<T>> force, torque;
   std::vector<Sink> sinks;
+  /// The threads' shares of the list, sized by their measured speed (results do not depend on
+  /// them).
+  detail::ShareBalance balance;
 
   void resize(std::size_t pairs, int threads, bool torques) {
     grow(force, pairs);
@@ -280,8 +283,10 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 #pragma omp barrier
 #endif
     const std::size_t begin = inc.bounds()[std::size_t(t)], end = inc.bounds()[std::size_t(t) + 1];
+    const double start = wall_seconds();
     lane_kernel<true>(model, p, list, box, s, begin, end, dt, local, straddles, b.force.data(),
                       Model::has_tangential ? b.torque.data() : nullptr);
+    b.balance.record(t, wall_seconds() - start);
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
@@ -295,19 +300,22 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 
 } // namespace detail
 
-/// The threaded kernel: `threads` threads evaluate contiguous shares of the pair list, equal in
-/// number of pairs (in cell order their costs even out), chosen again after every list rebuild.
-/// A particle whose pairs all lie in one share is summed directly by that share's thread, in list
-/// order. A particle whose pairs straddle two shares (PairIncidence::straddling: those near a
-/// share's boundary, a thin slice of the particles in cell order) gets its pairs' contributions
-/// stored (zero for a pair that adds nothing) and summed afterwards, again in list order
-/// (NeighborList::incidence). Every particle's sum thus runs over its pairs in list order, as in
-/// the serial kernel: forces, torques, contact history and the order of events are bitwise the
-/// same for any thread count; with one thread (or without OpenMP) it is the serial kernel. (A
-/// zero contribution leaves a sum unchanged bit for bit: sums start from +0 or a nonzero value
-/// and so are never -0, the one value that adding +0 would change. Particles::reset_forces
-/// guarantees that start for any gravity; forces a user sets by hand before the kernel should
-/// not be -0 either.)
+/// The threaded kernel: `threads` threads evaluate contiguous shares of the pair list, sized by
+/// each thread's measured speed (`buffers.balance`: equal at first; where the threads' times
+/// differ by more than 5 %, each share moves halfway toward the size its thread would finish in
+/// step with the others), set again after every list rebuild and whenever the balance moves; a
+/// split set by hand (PairIncidence::split) holds until then. Where shares end changes no
+/// result (below), so the balance costs no determinism. A particle whose pairs all lie in one share
+/// is summed directly by that share's thread, in list order. A particle whose pairs straddle two
+/// shares (PairIncidence::straddling: those near a share's boundary, a thin slice of the particles
+/// in cell order) gets its pairs' contributions stored (zero for a pair that adds nothing) and
+/// summed afterwards, again in list order (NeighborList::incidence). Every particle's sum thus runs
+/// over its pairs in list order, as in the serial kernel: forces, torques, contact history and the
+/// order of events are bitwise the same for any thread count; with one thread (or without OpenMP)
+/// it is the serial kernel. (A zero contribution leaves a sum unchanged bit for bit: sums start
+/// from +0 or a nonzero value and so are never -0, the one value that adding +0 would change.
+/// Particles::reset_forces guarantees that start for any gravity; forces a user sets by hand before
+/// the kernel should not be -0 either.)
 template <class Model, class T, class Domain, class Sink>
 void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom_in, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
@@ -320,8 +328,9 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
   }
   const PairIncidence& inc = neighbors.incidence(p.size());
   const std::size_t n = list.size();
-  if (!inc.split_for(nt))
-    inc.split(detail::even_shares(n, nt));
+  buffers.balance.prepare(nt);
+  if (!inc.split_for(nt) || buffers.balance.pending())
+    inc.split(buffers.balance.bounds(n, nt));
   const std::uint8_t* straddles = inc.straddling().data();
   buffers.resize(n, nt, Model::has_tangential);
   auto& b = buffers;
@@ -329,6 +338,7 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
   if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
     if (detail::cpu_has_avx() && detail::lanes_enabled()) {
       detail::evaluate_pairs_lanes(model_in, p, list, dom_in, dt, inc, b, nt);
+      b.balance.update();
       for (const Sink& local : b.sinks)
         sink.append(local);
       return;
@@ -346,6 +356,7 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
     Sink& local = b.sinks[std::size_t(t)];
     local.clear();
     const std::size_t end = inc.bounds()[std::size_t(t) + 1];
+    const double start = detail::wall_seconds();
     for (std::size_t k = inc.bounds()[std::size_t(t)]; k < end; ++k) {
       Vec3<T> F = Vec3<T>::Zero(), ti = Vec3<T>::Zero(), tj = Vec3<T>::Zero();
       const bool adds =
@@ -366,7 +377,9 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
       if (!sj)
         detail::add_to_j<Model>(p, dom, j, list.image[k], F, tj);
     }
+    b.balance.record(t, detail::wall_seconds() - start);
   }
+  b.balance.update();
   for (const Sink& local : b.sinks)
     sink.append(local);
   const std::size_t np = p.size();

@@ -4,6 +4,8 @@
 /// thread and the thread count is ignored; results are the same either way, since no loop's
 /// result depends on how its iterations are split.
 
+#include <algorithm>
+#include <chrono>
 #include <cstddef>
 #include <vector>
 
@@ -57,5 +59,86 @@ inline std::vector<std::size_t> even_shares(std::size_t n, int threads) {
   bounds[std::size_t(threads)] = n;
   return bounds;
 }
+
+/// Seconds on a steady clock (for timing threads' shares).
+inline double wall_seconds() {
+  using clock = std::chrono::steady_clock;
+  return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
+}
+
+/// Contiguous shares of a list for nt threads, sized by how fast each thread went through its
+/// shares, so that threads on cores of unequal speed (a vCPU shared with another tenant, a
+/// slower core of a hybrid processor) finish together. Only for work whose result does not
+/// depend on where shares end (the threaded pair kernel: every sum runs in list order).
+/// Times are summed over `window` calls, so that one slow reading moves nothing and new bounds
+/// (whose set-up costs a pass over the particles) come at most once per window.
+class ShareBalance {
+public:
+  static constexpr int window = 16;
+
+  /// Sizes the state for nt threads (even shares when the count changes); before record().
+  void prepare(int nt) {
+    if (fraction_.size() != std::size_t(nt)) {
+      fraction_.assign(std::size_t(nt), 1.0 / nt);
+      seconds_.assign(std::size_t(nt), 0.0);
+      calls_ = 0;
+    }
+  }
+  /// Bounds of the shares of n items: share t is [b[t], b[t + 1]); even until measured.
+  std::vector<std::size_t> bounds(std::size_t n, int nt) {
+    prepare(nt);
+    std::vector<std::size_t> b(std::size_t(nt) + 1, n);
+    double before = 0;
+    for (std::size_t t = 0; t < std::size_t(nt); ++t) {
+      b[t] = std::min(n, std::size_t(before * double(n) + 0.5));
+      before += fraction_[t];
+    }
+    b[0] = 0;
+    pending_ = false;
+    return b;
+  }
+  /// Adds thread t's time for its share in this call (each thread writes its own entry).
+  void record(int t, double seconds) { seconds_[std::size_t(t)] += seconds; }
+  /// After every thread recorded, once per window: where the shares' summed times differ by
+  /// more than `tolerance` of their mean, moves each share halfway toward the size that its
+  /// thread's measured speed (items per second) would finish with the others, and asks for new
+  /// bounds (pending()).
+  void update(double tolerance = 0.05) {
+    if (++calls_ < window)
+      return;
+    calls_ = 0;
+    const std::vector<double> s = seconds_;
+    std::fill(seconds_.begin(), seconds_.end(), 0.0);
+    double mean = 0, speed_sum = 0;
+    for (std::size_t t = 0; t < s.size(); ++t) {
+      if (!(s[t] > 0))
+        return;
+      mean += s[t] / double(s.size());
+      speed_sum += fraction_[t] / s[t];
+    }
+    const auto [lo, hi] = std::minmax_element(s.begin(), s.end());
+    if (*hi - *lo <= tolerance * mean)
+      return;
+    const double floor = 0.1 / double(fraction_.size()); // no share starved by one slow window
+    double sum = 0;
+    for (std::size_t t = 0; t < fraction_.size(); ++t) {
+      const double target = fraction_[t] / s[t] / speed_sum;
+      fraction_[t] = std::max(floor, 0.5 * (fraction_[t] + target));
+      sum += fraction_[t];
+    }
+    for (double& f : fraction_)
+      f /= sum;
+    pending_ = true;
+  }
+  /// Whether update() moved the shares since the last bounds().
+  bool pending() const { return pending_; }
+  /// Each thread's share of the list (sums to 1).
+  const std::vector<double>& fractions() const { return fraction_; }
+
+private:
+  std::vector<double> fraction_, seconds_;
+  int calls_ = 0;
+  bool pending_ = false;
+};
 
 } // namespace wetdem::detail
