@@ -112,6 +112,35 @@ TEST_CASE("a thread count below one is rejected", "[threads]") {
   CHECK_THROWS_WITH(Simulation<Dry>(Dry(), p), Has("threads"));
 }
 
+namespace {
+/// n spheres of radius 0.5-1 mm at random in a periodic (x, y) box of the given side, at rest
+/// or (moving) with random velocities and spins.
+struct RandomBox {
+  Particles<> p;
+  Box<> box;
+};
+RandomBox random_box(unsigned seed, int n, double side, bool moving = false) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto vec = [&] {
+    const double x = u(rng), y = u(rng), z = u(rng);
+    return Vec3<double>(x, y, z);
+  };
+  RandomBox s{{}, Box<>(Vec3<double>::Zero(), Vec3<double>(side, side, side), true, true)};
+  for (int k = 0; k < n; ++k) {
+    const Vec3<double> x = vec() * side;
+    const double r = 0.5e-3 * (1.0 + u(rng));
+    Vec3<double> v = Vec3<double>::Zero(), w = Vec3<double>::Zero();
+    if (moving) {
+      v = (vec() - Vec3<double>::Constant(0.5)) * 0.1;
+      w = vec() - Vec3<double>::Constant(0.5);
+    }
+    s.p.add(x, r, 2000.0, Motion::free, v, w);
+  }
+  return s;
+}
+} // namespace
+
 TEST_CASE("the threaded kernel's split marks exactly the particles two threads share",
           "[threads]") {
   // A random packing's list, split for 2, 3 and 7 threads: a particle left to one thread must
@@ -119,12 +148,7 @@ TEST_CASE("the threaded kernel's split marks exactly the particles two threads s
   // marked one must have pairs in two shares (else it pays for storing without need). Checked
   // pair by pair against the bounds, not through the incidence the split itself reads.
   using Dry = ContactModel<LinearViscoelastic<>>;
-  std::mt19937_64 rng(77);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  Particles<> p;
-  for (int k = 0; k < 3000; ++k)
-    p.add(Vec3<double>(u(rng), u(rng), u(rng)) * 0.018, 0.5e-3 * (1.0 + u(rng)), 2000.0);
-  const Box<> box(Vec3<double>::Zero(), Vec3<double>(0.018, 0.018, 0.018), true, true);
+  auto [p, box] = random_box(77, 3000, 0.018);
   NeighborList<Dry> list(0.2e-3);
   list.rebuild(p, box);
   const auto& pairs = list.pairs();
@@ -162,8 +186,10 @@ std::vector<std::size_t> run_balance(detail::ShareBalance& balance, std::vector<
   for (int call = 0; call < windows * detail::ShareBalance::window; ++call) {
     if (balance.pending())
       b = balance.bounds(n, nt);
-    for (int t = 0; t < nt; ++t)
-      balance.record(t, double(b[std::size_t(t) + 1] - b[std::size_t(t)]) * cost[std::size_t(t)]);
+    for (int t = 0; t < nt; ++t) {
+      const std::size_t items = b[std::size_t(t) + 1] - b[std::size_t(t)];
+      balance.record(t, double(items) * cost[std::size_t(t)], items);
+    }
     balance.update();
   }
   return b;
@@ -205,25 +231,44 @@ TEST_CASE("the pair shares follow the threads' measured speeds", "[threads]") {
     CHECK(double(b[2] - b[1]) == Approx(n / 3.0).epsilon(0.05));
     CHECK(b[3] == n);
   }
-  SECTION("a stalled window cannot starve a thread") {
+  SECTION("a thread slow for many windows keeps a tenth of an even share") {
     detail::ShareBalance balance;
     run_balance(balance, {1e-9, 1e-3}, n, 30); // thread 1 a million times slower
-    CHECK(balance.fractions()[1] > 0.04);      // a tenth of an even share, renormalised
+    CHECK(balance.fractions()[1] > 0.04);      // 0.05, renormalised
+    CHECK(balance.fractions()[1] < 0.06);
+  }
+  SECTION("one slow call in a window moves nothing") {
+    detail::ShareBalance balance;
+    balance.prepare(2);
+    for (int call = 0; call < detail::ShareBalance::window; ++call) {
+      balance.record(0, call == 3 ? 1e-2 : 1e-4, n / 2); // one call preempted for 10 ms
+      balance.record(1, 1e-4, n / 2);
+      balance.update();
+    }
+    CHECK(balance.windows() == 1);
+    CHECK_FALSE(balance.pending());
+  }
+  SECTION("a split set by hand is measured as it ran") {
+    // Equal speeds on shares of 1/7 and 6/7: the times differ, but the speeds (items per
+    // second) do not, so the even fractions stay.
+    detail::ShareBalance balance;
+    balance.prepare(2);
+    for (int call = 0; call < detail::ShareBalance::window; ++call) {
+      balance.record(0, double(n / 7) * 1e-9, n / 7);
+      balance.record(1, double(n - n / 7) * 1e-9, n - n / 7);
+      balance.update();
+    }
+    CHECK(balance.windows() == 1);
+    CHECK_FALSE(balance.pending());
+    CHECK(balance.fractions()[0] == 0.5);
   }
 }
 
 TEST_CASE("shares moved by the balance leave the forces bitwise unchanged", "[threads]") {
   // The threaded kernel with the shares the balance chose for a thread three times as slow as
-  // the other: the same bits as the serial kernel, history and all.
+  // the other: the same bits as the serial kernel, history and events included.
   using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  Particles<> p;
-  for (int k = 0; k < 2000; ++k)
-    p.add(Vec3<double>(u(rng), u(rng), u(rng)) * 0.016, 0.5e-3 * (1.0 + u(rng)), 2000.0,
-          Motion::free, Vec3<double>(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.1,
-          Vec3<double>(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
-  const Box<> box(Vec3<double>::Zero(), Vec3<double>(0.016, 0.016, 0.016), true, true);
+  auto [p, box] = random_box(5, 2000, 0.016, true);
   const Wet model;
   NeighborList<Wet> serial(0.2e-3, model.reach()), threaded(0.2e-3, model.reach());
   serial.rebuild(p, box);
@@ -238,10 +283,53 @@ TEST_CASE("shares moved by the balance leave the forces bitwise unchanged", "[th
     q.reset_forces(Vec3<double>(0, 0, -9.81));
     evaluate_pairs(model, p, serial.pairs(), box, 1e-5, ev_serial);
     evaluate_pairs(model, q, threaded, box, 1e-5, ev_threaded, buffers, 2);
-    const auto& bounds = threaded.incidence(q.size()).bounds();
-    CHECK(double(bounds[1]) == Approx(n / 4.0).epsilon(0.08)); // 1/4 for the slow thread
+    if (detail::usable_threads(2) == 2) { // without OpenMP the serial kernel runs, unsplit
+      const auto& bounds = threaded.incidence(q.size()).bounds();
+      REQUIRE(bounds.size() == 3);
+      CHECK(double(bounds[1]) == Approx(n / 4.0).epsilon(0.08)); // 1/4 for the slow thread
+    }
     CHECK(std::memcmp(p.f.data(), q.f.data(), p.size() * sizeof(p.f[0])) == 0);
     CHECK(std::memcmp(p.torque.data(), q.torque.data(), p.size() * sizeof(p.torque[0])) == 0);
   }
-  CHECK(ev_serial.size() == ev_threaded.size());
+  // History: the bridges formed on touching pairs and the springs' elongations.
+  const auto& a = serial.pairs();
+  const auto& b = threaded.pairs();
+  REQUIRE(a.size() == b.size());
+  std::size_t bridges = 0, different = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const auto &sa = a.state[k], &sb = b.state[k];
+    bridges += std::get<1>(sa).rupture >= 0;
+    different += std::memcmp(&std::get<1>(sa), &std::get<1>(sb), sizeof(std::get<1>(sa))) != 0;
+    different += std::memcmp(std::get<2>(sa).spring.data(), std::get<2>(sb).spring.data(),
+                             3 * sizeof(double)) != 0;
+  }
+  CHECK(bridges > 0);
+  CHECK(different == 0);
+  REQUIRE(ev_serial.size() == ev_threaded.size());
+  for (std::size_t e = 0; e < ev_serial.size(); ++e) {
+    CHECK(ev_serial.events()[e].contact == ev_threaded.events()[e].contact);
+    CHECK(ev_serial.events()[e].kind == ev_threaded.events()[e].kind);
+  }
+}
+
+TEST_CASE("the threaded kernel measures its threads for the balance", "[threads]") {
+  // Sixteen two-thread evaluations close one window of the balance, on the lane kernel's path
+  // and on the one-pair path.
+  if (detail::usable_threads(2) < 2)
+    return; // without OpenMP nothing is split
+  auto [p, box] = random_box(9, 1500, 0.014);
+  using Dry = ContactModel<LinearViscoelastic<>>;
+  NeighborList<Dry> list(0.2e-3);
+  list.rebuild(p, box);
+  NoEvents none;
+  for (bool lanes : {true, false}) {
+    detail::lanes_enabled() = lanes;
+    PairForceBuffers<double, NoEvents> buffers;
+    for (int call = 0; call < detail::ShareBalance::window; ++call) {
+      p.reset_forces(Vec3<double>(0, 0, -9.81));
+      evaluate_pairs(Dry(), p, list, box, 1e-5, none, buffers, 2);
+    }
+    CHECK(buffers.balance.windows() == 1);
+  }
+  detail::lanes_enabled() = true;
 }

@@ -286,7 +286,7 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
     const double start = wall_seconds();
     lane_kernel<true>(model, p, list, box, s, begin, end, dt, local, straddles, b.force.data(),
                       Model::has_tangential ? b.torque.data() : nullptr);
-    b.balance.record(t, wall_seconds() - start);
+    b.balance.record(t, wall_seconds() - start, end - begin);
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
@@ -301,21 +301,25 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 } // namespace detail
 
 /// The threaded kernel: `threads` threads evaluate contiguous shares of the pair list, sized by
-/// each thread's measured speed (`buffers.balance`: equal at first; where the threads' times
-/// differ by more than 5 %, each share moves halfway toward the size its thread would finish in
-/// step with the others), set again after every list rebuild and whenever the balance moves; a
-/// split set by hand (PairIncidence::split) holds until then. Where shares end changes no
-/// result (below), so the balance costs no determinism. A particle whose pairs all lie in one share
-/// is summed directly by that share's thread, in list order. A particle whose pairs straddle two
-/// shares (PairIncidence::straddling: those near a share's boundary, a thin slice of the particles
-/// in cell order) gets its pairs' contributions stored (zero for a pair that adds nothing) and
-/// summed afterwards, again in list order (NeighborList::incidence). Every particle's sum thus runs
-/// over its pairs in list order, as in the serial kernel: forces, torques, contact history and the
-/// order of events are bitwise the same for any thread count; with one thread (or without OpenMP)
-/// it is the serial kernel. (A zero contribution leaves a sum unchanged bit for bit: sums start
-/// from +0 or a nonzero value and so are never -0, the one value that adding +0 would change.
-/// Particles::reset_forces guarantees that start for any gravity; forces a user sets by hand before
-/// the kernel should not be -0 either.)
+/// each thread's measured speed (`buffers.balance`, detail::ShareBalance: even at first and
+/// whenever the thread count changes; once per 16 calls, where the shares' times at the threads'
+/// best speeds differ by more than 5 %, each share moves halfway toward the size its thread
+/// would finish in step with the others). The split is set again after every list rebuild and
+/// whenever the balance moves; a split set by hand (PairIncidence::split) holds until then.
+/// Where shares end changes no result (below), so the balance costs no determinism. A particle
+/// whose pairs all lie in one share is summed directly by that share's thread, in list order. A
+/// particle whose pairs straddle two shares (PairIncidence::straddling: those near a share's
+/// boundary, a thin slice of the particles in cell order) gets its pairs' contributions stored
+/// (zero for a pair that adds nothing) and summed afterwards, again in list order
+/// (NeighborList::incidence). Every particle's sum thus runs over its pairs in list order, as in
+/// the serial kernel: forces, torques, contact history and the order of events are bitwise the
+/// same for any thread count and any shares; with one thread (or without OpenMP) it is the serial
+/// kernel. (A zero contribution leaves a sum unchanged bit for bit: sums start from +0 or a
+/// nonzero value and so are never -0, the one value that adding +0 would change.
+/// Particles::reset_forces guarantees that start for any gravity. Forces a user sets by hand
+/// before the kernel must not be -0 either: which particles straddle depends on the shares, and
+/// so, with the balance, on timing, and a -0 there could then differ even between two runs on
+/// the same thread count.)
 template <class Model, class T, class Domain, class Sink>
 void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom_in, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
@@ -377,7 +381,7 @@ void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, 
       if (!sj)
         detail::add_to_j<Model>(p, dom, j, list.image[k], F, tj);
     }
-    b.balance.record(t, detail::wall_seconds() - start);
+    b.balance.record(t, detail::wall_seconds() - start, end - inc.bounds()[std::size_t(t)]);
   }
   b.balance.update();
   for (const Sink& local : b.sinks)

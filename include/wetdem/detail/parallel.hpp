@@ -70,8 +70,10 @@ inline double wall_seconds() {
 /// shares, so that threads on cores of unequal speed (a vCPU shared with another tenant, a
 /// slower core of a hybrid processor) finish together. Only for work whose result does not
 /// depend on where shares end (the threaded pair kernel: every sum runs in list order).
-/// Times are summed over `window` calls, so that one slow reading moves nothing and new bounds
-/// (whose set-up costs a pass over the particles) come at most once per window.
+/// A thread's speed is its best (items per second) over a window of calls: a call that lost its
+/// core for a while (preempted, an interrupt) is slow for reasons the next one will not share,
+/// and moves nothing. New bounds (whose set-up costs a pass over the particles) come at most
+/// once per window.
 class ShareBalance {
 public:
   static constexpr int window = 16;
@@ -80,8 +82,9 @@ public:
   void prepare(int nt) {
     if (fraction_.size() != std::size_t(nt)) {
       fraction_.assign(std::size_t(nt), 1.0 / nt);
-      seconds_.assign(std::size_t(nt), 0.0);
+      speed_.assign(std::size_t(nt), 0.0);
       calls_ = 0;
+      pending_ = false;
     }
   }
   /// Bounds of the shares of n items: share t is [b[t], b[t + 1]); even until measured.
@@ -97,33 +100,40 @@ public:
     pending_ = false;
     return b;
   }
-  /// Adds thread t's time for its share in this call (each thread writes its own entry).
-  void record(int t, double seconds) { seconds_[std::size_t(t)] += seconds; }
-  /// After every thread recorded, once per window: where the shares' summed times differ by
-  /// more than `tolerance` of their mean, moves each share halfway toward the size that its
-  /// thread's measured speed (items per second) would finish with the others, and asks for new
-  /// bounds (pending()).
+  /// Thread t took `seconds` for `items` items in this call (each thread writes its own entry).
+  /// The items are the share it ran, whoever set its bounds (a split set by hand included).
+  void record(int t, double seconds, std::size_t items) {
+    if (seconds > 0 && items > 0)
+      speed_[std::size_t(t)] = std::max(speed_[std::size_t(t)], double(items) / seconds);
+  }
+  /// After every thread recorded, once per window: where the times the shares would take at
+  /// the measured speeds differ by more than `tolerance` of their mean, moves each share
+  /// halfway toward its thread's part of the summed speed, and asks for new bounds (pending()).
   void update(double tolerance = 0.05) {
     if (++calls_ < window)
       return;
     calls_ = 0;
-    const std::vector<double> s = seconds_;
-    std::fill(seconds_.begin(), seconds_.end(), 0.0);
-    double mean = 0, speed_sum = 0;
-    for (std::size_t t = 0; t < s.size(); ++t) {
-      if (!(s[t] > 0))
-        return;
-      mean += s[t] / double(s.size());
-      speed_sum += fraction_[t] / s[t];
+    const std::vector<double> speed = speed_;
+    std::fill(speed_.begin(), speed_.end(), 0.0);
+    double mean = 0, total = 0;
+    std::vector<double> time(speed.size());
+    for (std::size_t t = 0; t < speed.size(); ++t) {
+      if (!(speed[t] > 0))
+        return; // a thread without work all window: nothing to go by
+      time[t] = fraction_[t] / speed[t];
+      mean += time[t] / double(speed.size());
+      total += speed[t];
     }
-    const auto [lo, hi] = std::minmax_element(s.begin(), s.end());
+    ++windows_;
+    const auto [lo, hi] = std::minmax_element(time.begin(), time.end());
     if (*hi - *lo <= tolerance * mean)
       return;
-    const double floor = 0.1 / double(fraction_.size()); // no share starved by one slow window
+    // A thread slow for many windows keeps a tenth of an even share (renormalised below), so
+    // that its speed is still measured on real work when it recovers.
+    const double least = 0.1 / double(fraction_.size());
     double sum = 0;
     for (std::size_t t = 0; t < fraction_.size(); ++t) {
-      const double target = fraction_[t] / s[t] / speed_sum;
-      fraction_[t] = std::max(floor, 0.5 * (fraction_[t] + target));
+      fraction_[t] = std::max(least, 0.5 * (fraction_[t] + speed[t] / total));
       sum += fraction_[t];
     }
     for (double& f : fraction_)
@@ -134,9 +144,12 @@ public:
   bool pending() const { return pending_; }
   /// Each thread's share of the list (sums to 1).
   const std::vector<double>& fractions() const { return fraction_; }
+  /// Windows of calls in which every thread was measured, so far.
+  std::size_t windows() const { return windows_; }
 
 private:
-  std::vector<double> fraction_, seconds_;
+  std::vector<double> fraction_, speed_;
+  std::size_t windows_ = 0;
   int calls_ = 0;
   bool pending_ = false;
 };
