@@ -155,7 +155,7 @@ TEST_CASE("the threaded kernel's split marks exactly the particles two threads s
   REQUIRE(pairs.size() > 5000);
   for (int threads : {2, 3, 7}) {
     const PairIncidence& inc = list.incidence(p.size());
-    inc.split(detail::even_shares(pairs.size(), threads));
+    inc.split(detail::ShareBalance().bounds(pairs.size(), threads)); // even shares
     REQUIRE(inc.split_for(threads));
     const auto& bounds = inc.bounds();
     std::vector<std::vector<int>> shares(p.size());

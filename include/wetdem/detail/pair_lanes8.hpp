@@ -195,7 +195,7 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
       // The last block looks at itself again: the slots past `end` are another share's.
       const std::size_t ahead = k + 16 <= end ? k + 8 : k;
       const LaneGeometry8 next = lane_geometry8(data, shifts, lane_block8(pairs, ahead));
-      const LaneBlock8 b = lane_block8(pairs, k);
+      const LaneBlock8 b = lane_block8(pairs, k); // read again: carried over, they would spill
       if (g.touch != 0) {
         __m256d F[8];
         lane_forces8(model, data, b, g, F);

@@ -51,15 +51,6 @@ inline Share share(std::size_t n, int t, int threads) {
   return {n * std::size_t(t) / std::size_t(threads), n * std::size_t(t + 1) / std::size_t(threads)};
 }
 
-/// Bounds of the shares of n items for `threads` threads: share t is [bounds[t], bounds[t + 1]).
-inline std::vector<std::size_t> even_shares(std::size_t n, int threads) {
-  std::vector<std::size_t> bounds(std::size_t(threads) + 1);
-  for (int t = 0; t < threads; ++t)
-    bounds[std::size_t(t)] = share(n, t, threads).begin;
-  bounds[std::size_t(threads)] = n;
-  return bounds;
-}
-
 /// Seconds on a steady clock (for timing threads' shares).
 inline double wall_seconds() {
   using clock = std::chrono::steady_clock;
