@@ -139,14 +139,36 @@ RandomBox random_box(unsigned seed, int n, double side, bool moving = false) {
   }
   return s;
 }
+
+using WetModel = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
+/// A moving random packing twice over, for comparing the serial kernel (p, serial) with the
+/// threaded one (q, threaded).
+struct WetTwin {
+  RandomBox scene;
+  Particles<>& p = scene.p;
+  const Box<>& box = scene.box;
+  const WetModel model;
+  NeighborList<WetModel> serial{0.2e-3, model.reach()}, threaded{0.2e-3, model.reach()};
+  Particles<> q;
+  ContactEvents<double> ev_serial, ev_threaded;
+  PairForceBuffers<double, ContactEvents<double>> buffers;
+
+  WetTwin(unsigned seed, int n, double side) : scene(random_box(seed, n, side, true)) {
+    serial.rebuild(p, box);
+    threaded.rebuild(p, box);
+    q = p;
+  }
+};
 } // namespace
 
 TEST_CASE("the threaded kernel's split marks exactly the particles two threads share",
           "[threads]") {
-  // A random packing's list, split for 2, 3 and 7 threads: a particle left to one thread must
-  // have every pair in that thread's share (else two threads would add to it at once), and a
-  // marked one must have pairs in two shares (else it pays for storing without need). Checked
-  // pair by pair against the bounds, not through the incidence the split itself reads.
+  // A random packing's list, split for 2, 3 and 7 threads, checked pair by pair against the
+  // bounds (not through the incidence the split itself reads). A particle left to one thread
+  // must have every pair in that thread's share (else two threads would add to it at once); a
+  // marked one must have pairs in two shares. A marked particle belongs to its last share: that
+  // thread's ghosts are exactly the slots of earlier shares with a particle of its own, and each
+  // thread adds to no particle of another's.
   using Dry = ContactModel<LinearViscoelastic<>>;
   auto [p, box] = random_box(77, 3000, 0.018);
   NeighborList<Dry> list(0.2e-3);
@@ -160,19 +182,80 @@ TEST_CASE("the threaded kernel's split marks exactly the particles two threads s
     const auto& bounds = inc.bounds();
     std::vector<std::vector<int>> shares(p.size());
     for (int t = 0; t < threads; ++t)
-      for (std::size_t k = bounds[std::size_t(t)]; k < bounds[std::size_t(t) + 1]; ++k)
+      for (std::size_t k = bounds[std::size_t(t)]; k < bounds[std::size_t(t) + 1]; ++k) {
         for (Index a : {pairs.i[k], pairs.j[k]})
           if (shares[a].empty() || shares[a].back() != t)
             shares[a].push_back(t);
-    std::size_t marked = 0, wrong = 0;
+      }
+    auto owned_by = [&](Index a, int t) { return shares[a].size() > 1 && shares[a].back() == t; };
+    std::size_t marked = 0, wrong = 0, ghosts = 0;
     for (std::size_t a = 0; a < p.size(); ++a) {
       marked += inc.straddling()[a];
       wrong += inc.straddling()[a] != (shares[a].size() > 1);
+      for (int t = 0; t < threads; ++t) {
+        wrong += inc.skip(t, false)[a] != (shares[a].size() > 1 && !owned_by(Index(a), t));
+        wrong += inc.skip(t, true)[a] != !owned_by(Index(a), t);
+      }
+    }
+    for (int u = 0; u < threads; ++u) {
+      std::vector<std::uint32_t> expected;
+      for (std::size_t k = 0; k < bounds[std::size_t(u)]; ++k)
+        if (owned_by(pairs.i[k], u) || owned_by(pairs.j[k], u))
+          expected.push_back(std::uint32_t(k));
+      wrong += inc.ghosts(u) != expected;
+      ghosts += expected.size();
     }
     CHECK(wrong == 0);
     CHECK(marked > 0);
+    CHECK(ghosts > 0);
     CHECK(marked < p.size() / 2); // a thin slice near the share boundaries
   }
+}
+
+TEST_CASE("a team smaller than the threads asked for still evaluates every share", "[threads]") {
+  // Inside another parallel region (nesting off) the kernel's region gets one thread for three
+  // shares: that thread must take them all, each with its own copy of its ghosts.
+  WetTwin w(8, 1500, 0.014);
+  auto &p = w.p, &q = w.q;
+  auto &ev_serial = w.ev_serial, &ev_threaded = w.ev_threaded;
+#ifdef _OPENMP
+  const int levels = omp_get_max_active_levels();
+  omp_set_max_active_levels(1);
+#endif
+  for (bool lanes : {true, false}) {
+    detail::lanes_enabled() = lanes;
+    p.reset_forces(Vec3<double>(0, 0, -9.81));
+    q.reset_forces(Vec3<double>(0, 0, -9.81));
+    evaluate_pairs(w.model, p, w.serial.pairs(), w.box, 1e-5, ev_serial);
+    int team = 0;
+#ifdef _OPENMP
+#pragma omp parallel num_threads(2)
+#endif
+    {
+#ifdef _OPENMP
+#pragma omp master
+#endif
+      {
+        evaluate_pairs(w.model, q, w.threaded, w.box, 1e-5, ev_threaded, w.buffers, 3);
+#ifdef _OPENMP
+#pragma omp parallel num_threads(3)
+        team = omp_get_num_threads();
+#endif
+      }
+    }
+    if (detail::usable_threads(3) == 3) {
+      CHECK(team == 1); // the case under test did occur
+      CHECK(w.threaded.incidence(q.size()).split_for(3));
+    }
+    CHECK(std::memcmp(p.f.data(), q.f.data(), p.size() * sizeof(p.f[0])) == 0);
+    CHECK(std::memcmp(p.torque.data(), q.torque.data(), p.size() * sizeof(p.torque[0])) == 0);
+  }
+  detail::lanes_enabled() = true;
+#ifdef _OPENMP
+  omp_set_max_active_levels(levels);
+#endif
+  REQUIRE(ev_serial.size() == ev_threaded.size());
+  CHECK(ev_serial.size() > 0);
 }
 
 namespace {
@@ -267,15 +350,13 @@ TEST_CASE("the pair shares follow the threads' measured speeds", "[threads]") {
 TEST_CASE("shares moved by the balance leave the forces bitwise unchanged", "[threads]") {
   // The threaded kernel with the shares the balance chose for a thread three times as slow as
   // the other: the same bits as the serial kernel, history and events included.
-  using Wet = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
-  auto [p, box] = random_box(5, 2000, 0.016, true);
-  const Wet model;
-  NeighborList<Wet> serial(0.2e-3, model.reach()), threaded(0.2e-3, model.reach());
-  serial.rebuild(p, box);
-  threaded.rebuild(p, box);
-  Particles<> q = p;
-  ContactEvents<double> ev_serial, ev_threaded;
-  PairForceBuffers<double, ContactEvents<double>> buffers;
+  WetTwin w(5, 2000, 0.016);
+  auto &p = w.p, &q = w.q;
+  const Box<>& box = w.box;
+  auto &serial = w.serial, &threaded = w.threaded;
+  auto &ev_serial = w.ev_serial, &ev_threaded = w.ev_threaded;
+  auto& buffers = w.buffers;
+  const WetModel& model = w.model;
   const std::size_t n = threaded.pairs().size();
   run_balance(buffers.balance, {3e-9, 1e-9}, n, 12);
   for (int call = 0; call < 3; ++call) {

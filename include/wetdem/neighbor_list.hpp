@@ -9,6 +9,7 @@
 /// lower id first. Both depend only on positions and ids, so forces are summed in the same order
 /// whatever the storage order of the particles.
 
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <type_traits>
@@ -90,31 +91,67 @@ struct PairIncidence {
   }
 
   /// Splits the list's slots into contiguous shares, one per thread (thread t takes slots
-  /// bounds[t] .. bounds[t + 1] - 1), and marks the particles whose pairs straddle two shares,
-  /// so that two threads would add to them. Kept until the next build.
+  /// bounds[t] .. bounds[t + 1] - 1), and marks the particles whose pairs straddle two shares.
+  /// Such a particle belongs to the thread of its last share: that thread evaluates again, before
+  /// its own share, the particle's pairs that earlier shares hold (ghosts(t), in list order), and
+  /// so sums all of the particle's pairs in list order by itself; the threads whose shares hold
+  /// those pairs evaluate them too (and keep their history) but add nothing to the particle.
+  /// Kept until the next build.
   void split(std::vector<std::size_t> bounds) const {
     bounds_ = std::move(bounds);
-    const std::size_t np = start.size() - 1;
-    straddle_.assign(np, 0);
-    auto owner = [&](std::size_t k) {
+    const std::size_t np = start.size() - 1, nt = bounds_.size() - 1;
+    auto share_of = [&](std::size_t k) {
       std::size_t t = 0;
-      while (t + 2 < bounds_.size() && k >= bounds_[t + 1])
+      while (t + 1 < nt && k >= bounds_[t + 1])
         ++t;
       return t;
     };
-    for (std::size_t a = 0; a < np; ++a)
-      if (start[a] < start[a + 1])
-        straddle_[a] = owner(entry[start[a]] >> 1) != owner(entry[start[a + 1] - 1] >> 1);
+    straddle_.assign(np, 0);
+    skip_.assign(2 * nt * np, 0);
+    ghosts_.assign(nt, {});
+    for (std::size_t a = 0; a < np; ++a) {
+      for (std::size_t t = 0; t < nt; ++t)
+        skip_[(2 * t + 1) * np + a] = 1;
+      if (start[a] == start[a + 1])
+        continue;
+      const std::size_t first = share_of(entry[start[a]] >> 1);
+      const std::size_t last = share_of(entry[start[a + 1] - 1] >> 1);
+      if (first == last)
+        continue;
+      straddle_[a] = 1;
+      skip_[(2 * last + 1) * np + a] = 0;
+      for (std::size_t t = 0; t < nt; ++t)
+        skip_[2 * t * np + a] = t != last;
+      for (std::uint32_t q = start[a]; q < start[a + 1]; ++q) {
+        const std::size_t k = entry[q] >> 1;
+        if (share_of(k) != last)
+          ghosts_[last].push_back(std::uint32_t(k));
+      }
+    }
+    for (auto& g : ghosts_) { // a pair whose two particles both belong to the thread: once
+      std::sort(g.begin(), g.end());
+      g.erase(std::unique(g.begin(), g.end()), g.end());
+    }
   }
   /// Whether split() was called for `threads` threads since the last build.
   bool split_for(int threads) const { return bounds_.size() == std::size_t(threads) + 1; }
   const std::vector<std::size_t>& bounds() const { return bounds_; }
   /// Per particle: 1 when its pairs lie in more than one share of the last split().
   const std::vector<std::uint8_t>& straddling() const { return straddle_; }
+  /// Slots of earlier shares that thread t evaluates again for the straddling particles it owns,
+  /// in list order.
+  const std::vector<std::uint32_t>& ghosts(int t) const { return ghosts_[std::size_t(t)]; }
+  /// Per particle, what thread t adds nothing to in its own share (1: a straddling particle of
+  /// another thread) or, with ghosts = true, in its ghosts (1: every particle but its own
+  /// straddling ones).
+  const std::uint8_t* skip(int t, bool ghosts) const {
+    return skip_.data() + (2 * std::size_t(t) + std::size_t(ghosts)) * (start.size() - 1);
+  }
 
 private:
   mutable std::vector<std::size_t> bounds_;
-  mutable std::vector<std::uint8_t> straddle_;
+  mutable std::vector<std::uint8_t> straddle_, skip_;
+  mutable std::vector<std::vector<std::uint32_t>> ghosts_;
 };
 
 template <class Model, class Domain = Box<typename Model::scalar>> class NeighborList {

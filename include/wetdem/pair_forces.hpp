@@ -126,25 +126,32 @@ WETDEM_INLINE void add_to_j(Particles<T>& p, const Domain& dom, Index j, ImageCo
 
 namespace detail {
 
-/// The one-pair kernel: evaluate_pairs for every model.
-template <class Model, class T, class Domain, class Sink>
-void evaluate_pairs_scalar(const Model& model_in, Particles<T>& p,
-                           PairList<typename Model::state_type>& list, const Domain& dom_in, T dt,
-                           Sink& sink) {
-  // Local copies: the compiler can then keep parameters and image shifts in registers, since the
-  // force stores below cannot alias them (with references it must assume they might, and reloads
-  // them every pair: about 5 % of a step).
-  const Model model = model_in;
-  const Domain dom = dom_in;
-  const std::size_t n = list.size();
+/// Slots [begin, end) on the one-pair path, adding to every particle except, when Skipping, those
+/// flagged in `skip`. The model and domain are local copies: the compiler can then keep
+/// parameters and image shifts in registers, since the force stores below cannot alias them
+/// (with references it must assume they might, and reloads them every pair: about 5 % of a step).
+template <bool Skipping, class Model, class T, class Domain, class Sink>
+void pair_range(const Model model, Particles<T>& p, PairList<typename Model::state_type>& list,
+                const Domain dom, std::size_t begin, std::size_t end, T dt, Sink& sink,
+                const std::uint8_t* skip) {
   const T reach = model.reach();
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t k = begin; k < end; ++k) {
     Vec3<T> F, ti, tj;
     if (!detail::pair_contribution(model, p, list, dom, k, dt, reach, sink, F, ti, tj))
       continue;
-    detail::add_to_i<Model>(p, list.i[k], F, ti);
-    detail::add_to_j<Model>(p, dom, list.j[k], list.image[k], F, tj);
+    if (!(Skipping && skip[list.i[k]]))
+      detail::add_to_i<Model>(p, list.i[k], F, ti);
+    if (!(Skipping && skip[list.j[k]]))
+      detail::add_to_j<Model>(p, dom, list.j[k], list.image[k], F, tj);
   }
+}
+
+/// The one-pair kernel: evaluate_pairs for every model.
+template <class Model, class T, class Domain, class Sink>
+void evaluate_pairs_scalar(const Model& model, Particles<T>& p,
+                           PairList<typename Model::state_type>& list, const Domain& dom, T dt,
+                           Sink& sink) {
+  pair_range<false>(model, p, list, dom, 0, list.size(), dt, sink, nullptr);
 }
 
 #if WETDEM_HAS_LANES
@@ -159,7 +166,7 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   s.resize(np, Model::has_tangential);
   s.set_shifts(box);
   s.pack(p, 0, np);
-  lane_kernel<false>(model, p, list, box, s, 0, list.size(), dt, sink, nullptr, nullptr, nullptr);
+  lane_kernel<false>(model, p, list, box, s, 0, list.size(), dt, sink, nullptr);
   s.unpack(p, 0, np);
 }
 #endif
@@ -189,78 +196,73 @@ void evaluate_pairs(const Model& model, Particles<T>& p, PairList<typename Model
   detail::evaluate_pairs_scalar(model, p, list, dom, dt, sink);
 }
 
-/// Scratch of the threaded kernel: the contributions of pairs with a straddling particle (force
-/// on i; torques on i and j at 2k and 2k + 1, the slots PairIncidence's entries name), and one
-/// event list per thread. Keep one per scene and pass it every step (it only grows).
+/// Scratch of the threaded kernel: one event list per thread and the balance of the threads'
+/// shares. Keep one per scene and pass it every step.
 template <class T, class Sink> struct PairForceBuffers {
-  std::vector<Vec3<T>> force, torque;
   std::vector<Sink> sinks;
   /// The threads' shares of the list, sized by their measured speed (results do not depend on
   /// them).
   detail::ShareBalance balance;
 
-  void resize(std::size_t pairs, int threads, bool torques) {
-    grow(force, pairs);
-    if (torques)
-      grow(torque, 2 * pairs);
-    sinks.resize(std::size_t(threads));
-  }
-
-private:
-  /// Sized with a quarter to spare: lists grow by a few pairs at later rebuilds, and growing
-  /// from an exact fit reallocated these megabytes (zeroed, new pages faulted in) at the first
-  /// such rebuild: 9 ms once per run for the 10,000-sphere bed on two threads, which is 5 % of a
-  /// 400-step benchmark run (nothing in a long run).
-  static void grow(std::vector<Vec3<T>>& v, std::size_t n) {
-    if (n > v.capacity())
-      v.reserve(n + n / 4);
-    v.resize(n);
-  }
+  void resize(int threads) { sinks.resize(std::size_t(threads)); }
 };
 
 namespace detail {
 
-/// Phase two of the threaded kernel for a straddling particle a: its pairs' contributions in
-/// list order. In a
-/// translating domain the partner's share is the force negated (a sign, no branch); a rotating
-/// one turns it back from the image frame.
-template <class Model, class T, class Domain, class State, class Sink>
-WETDEM_INLINE void sum_pairs_of(Particles<T>& p, std::size_t a, const PairIncidence& inc,
-                                const PairList<State>& list, const Domain& dom,
-                                const PairForceBuffers<T, Sink>& b) {
-  Vec3<T> f = p.f[a], torque = p.torque[a];
-  for (std::uint32_t q = inc.start[a]; q < inc.start[a + 1]; ++q) {
-    const std::uint32_t e = inc.entry[q];
-    const std::size_t k = e >> 1;
-    if constexpr (rotating_domain<Domain>::value) {
-      if (e & 1u) {
-        f -= dom.from_image_vector(list.image[k], b.force[k]);
-        if constexpr (Model::has_tangential)
-          torque += dom.from_image_vector(list.image[k], b.torque[e]);
-      } else {
-        f += b.force[k];
-        if constexpr (Model::has_tangential)
-          torque += b.torque[e];
-      }
-    } else {
-      (void)dom;
-      (void)list;
-      const T sign = T(1) - T(2) * T(e & 1u);
-      f += sign * b.force[k];
-      if constexpr (Model::has_tangential)
-        torque += b.torque[e];
-    }
-  }
-  p.f[a] = f;
-  if constexpr (Model::has_tangential)
-    p.torque[a] = torque;
+/// The calling thread's lists of ghosts (PairIncidence::ghosts), one per share it takes.
+template <class State> std::vector<PairList<State>>& ghost_lists(int shares) {
+  static thread_local std::vector<PairList<State>> lists;
+  if (lists.size() < std::size_t(shares))
+    lists.resize(std::size_t(shares));
+  return lists;
+}
+
+/// The shares the calling thread takes in a parallel region for nt shares: t = its index, then
+/// t + team size, ... (one, unless the team is smaller than nt).
+template <class F> void each_share(int nt, const F& f) {
+  for (int t = thread_index(); t < nt; t += team_size())
+    f(t);
+}
+
+/// Copies the ghosts of the calling thread's shares with their history as it is now: called
+/// before the region's barrier, ahead of any thread writing history in its own share, so that
+/// evaluating the copies later changes nothing of the real list and sees the history the
+/// pairs' own threads see.
+template <class State>
+void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt) {
+  each_share(nt, [&](int t) {
+    PairList<State>& copy = ghost_lists<State>(nt)[std::size_t(t)];
+    copy.clear();
+    for (const std::uint32_t k : inc.ghosts(t))
+      copy.push(list.i[k], list.j[k], list.image[k], list.state[k]);
+  });
+}
+
+/// The pair work of the calling thread's shares after copy_ghosts and a barrier: first each
+/// share's ghosts (adding only to the straddling particles the share owns, events dropped), then
+/// its own slots (history kept, events to its sink), adding to all but other shares' straddling
+/// particles. run(list, begin, end, events, skip) evaluates slots of a list.
+template <class State, class T, class Sink, class Run>
+void run_shares(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
+                int nt, const Run& run) {
+  each_share(nt, [&](int t) {
+    const double start = wall_seconds();
+    PairList<State>& ghosts = ghost_lists<State>(nt)[std::size_t(t)];
+    NoEvents dropped;
+    if (ghosts.size() > 0)
+      run(ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
+    Sink& local = b.sinks[std::size_t(t)];
+    local.clear();
+    const std::size_t begin = inc.bounds()[std::size_t(t)], end = inc.bounds()[std::size_t(t) + 1];
+    if (begin < end)
+      run(list, begin, end, local, inc.skip(t, false));
+    b.balance.record(t, wall_seconds() - start, end - begin);
+  });
 }
 
 #if WETDEM_HAS_LANES
-/// The four-pair kernel on nt threads: each packs its share of the particles, evaluates its share
-/// of the pairs (straddling particles' contributions stored, events in its own sink), then
-/// unpacks its particles and sums the stored contributions of its straddling ones, in list order
-/// as everywhere.
+/// The four-pair kernel on nt threads: each packs its share of the particles and copies its
+/// ghosts, does its pair work (run_shares) on the shared packed store, and unpacks its particles.
 template <class Model, class Domain, class Sink>
 void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
                           PairList<typename Model::state_type>& list, const Domain& box, double dt,
@@ -269,31 +271,30 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   const std::size_t np = p.size();
   s.resize(np, Model::has_tangential);
   s.set_shifts(box);
-  const std::uint8_t* straddles = inc.straddling().data();
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nt)
 #endif
   {
-    const int t = thread_index();
-    const Share mine = share(np, t, nt);
-    s.pack(p, mine.begin, mine.end);
-    Sink& local = b.sinks[std::size_t(t)];
-    local.clear();
+    each_share(nt, [&](int t) {
+      const Share mine = share(np, t, nt);
+      s.pack(p, mine.begin, mine.end);
+    });
+    copy_ghosts(list, inc, nt);
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
-    const std::size_t begin = inc.bounds()[std::size_t(t)], end = inc.bounds()[std::size_t(t) + 1];
-    const double start = wall_seconds();
-    lane_kernel<true>(model, p, list, box, s, begin, end, dt, local, straddles, b.force.data(),
-                      Model::has_tangential ? b.torque.data() : nullptr);
-    b.balance.record(t, wall_seconds() - start, end - begin);
+    run_shares(list, inc, b, nt,
+               [&](auto& pairs, std::size_t begin, std::size_t end, auto& events,
+                   const std::uint8_t* skip) {
+                 lane_kernel<true>(model, p, pairs, box, s, begin, end, dt, events, skip);
+               });
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
-    s.unpack(p, mine.begin, mine.end); // all of the share first: it writes ahead by one double
-    for (std::size_t a = mine.begin; a < mine.end; ++a)
-      if (straddles[a])
-        sum_pairs_of<Model>(p, a, inc, list, box, b);
+    each_share(nt, [&](int t) {
+      const Share mine = share(np, t, nt);
+      s.unpack(p, mine.begin, mine.end);
+    });
   }
 }
 #endif
@@ -308,89 +309,65 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 /// whenever the balance moves; a split set by hand (PairIncidence::split) holds until then.
 /// Where shares end changes no result (below), so the balance costs no determinism. A particle
 /// whose pairs all lie in one share is summed directly by that share's thread, in list order. A
-/// particle whose pairs straddle two shares (PairIncidence::straddling: those near a share's
-/// boundary, a thin slice of the particles in cell order) gets its pairs' contributions stored
-/// (zero for a pair that adds nothing) and summed afterwards, again in list order
-/// (NeighborList::incidence). Every particle's sum thus runs over its pairs in list order, as in
-/// the serial kernel: forces, torques, contact history and the order of events are bitwise the
-/// same for any thread count and any shares; with one thread (or without OpenMP) it is the serial
-/// kernel. (A zero contribution leaves a sum unchanged bit for bit: sums start from +0 or a
-/// nonzero value and so are never -0, the one value that adding +0 would change.
+/// particle whose pairs straddle shares (PairIncidence::straddling: those near a share's
+/// boundary, a thin slice of the particles in cell order) belongs to the thread of its last
+/// share, which first evaluates again the particle's pairs in earlier shares (on a copy of their
+/// history taken before any thread writes it, PairIncidence::ghosts) and then its own, so that it
+/// too sums all its pairs in list order, with nothing stored for another thread to read. Every
+/// particle's sum thus runs over its pairs in list order, as in the serial kernel: forces, torques,
+/// contact history and the order of events are bitwise the same for any thread count and any
+/// shares; with one thread (or without OpenMP) it is the serial kernel. (The four-pair kernels add
+/// a zero for a pair that does not touch where another pair of its block does, and which pairs
+/// share a block depends on the shares; a zero leaves a sum unchanged bit for bit, since sums start
+/// from +0 or a nonzero value and so are never -0, the one value that adding +0 would change.
 /// Particles::reset_forces guarantees that start for any gravity. Forces a user sets by hand
-/// before the kernel must not be -0 either: which particles straddle depends on the shares, and
-/// so, with the balance, on timing, and a -0 there could then differ even between two runs on
-/// the same thread count.)
+/// before the kernel must not be -0 either: with the balance the shares depend on timing, and a
+/// -0 could then differ even between two runs on the same thread count.)
 template <class Model, class T, class Domain, class Sink>
-void evaluate_pairs(const Model& model_in, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
-                    const Domain& dom_in, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
+void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
+                    const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
                     int threads) {
   auto& list = neighbors.pairs();
   const int nt = detail::usable_threads(threads);
   if (nt == 1) {
-    evaluate_pairs(model_in, p, list, dom_in, dt, sink);
+    evaluate_pairs(model, p, list, dom, dt, sink);
     return;
   }
   const PairIncidence& inc = neighbors.incidence(p.size());
-  const std::size_t n = list.size();
-  buffers.balance.prepare(nt);
-  if (!inc.split_for(nt) || buffers.balance.pending())
-    inc.split(buffers.balance.bounds(n, nt));
-  const std::uint8_t* straddles = inc.straddling().data();
-  buffers.resize(n, nt, Model::has_tangential);
   auto& b = buffers;
+  b.balance.prepare(nt);
+  if (!inc.split_for(nt) || b.balance.pending())
+    inc.split(b.balance.bounds(list.size(), nt));
+  b.resize(nt);
+  bool done = false;
 #if WETDEM_HAS_LANES
   if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
     if (detail::cpu_has_avx() && detail::lanes_enabled()) {
-      detail::evaluate_pairs_lanes(model_in, p, list, dom_in, dt, inc, b, nt);
-      b.balance.update();
-      for (const Sink& local : b.sinks)
-        sink.append(local);
-      return;
+      detail::evaluate_pairs_lanes(model, p, list, dom, dt, inc, b, nt);
+      done = true;
     }
   }
 #endif
+  if (!done) {
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nt)
 #endif
-  {
-    const Model model = model_in;
-    const Domain dom = dom_in;
-    const T reach = model.reach();
-    const int t = detail::thread_index();
-    Sink& local = b.sinks[std::size_t(t)];
-    local.clear();
-    const std::size_t end = inc.bounds()[std::size_t(t) + 1];
-    const double start = detail::wall_seconds();
-    for (std::size_t k = inc.bounds()[std::size_t(t)]; k < end; ++k) {
-      Vec3<T> F = Vec3<T>::Zero(), ti = Vec3<T>::Zero(), tj = Vec3<T>::Zero();
-      const bool adds =
-          detail::pair_contribution(model, p, list, dom, k, dt, reach, local, F, ti, tj);
-      const Index i = list.i[k], j = list.j[k];
-      const bool si = straddles[i], sj = straddles[j];
-      if (si || sj) {
-        b.force[k] = F;
-        if constexpr (Model::has_tangential) {
-          b.torque[2 * k] = ti;
-          b.torque[2 * k + 1] = tj;
-        }
-      }
-      if (!adds)
-        continue;
-      if (!si)
-        detail::add_to_i<Model>(p, i, F, ti);
-      if (!sj)
-        detail::add_to_j<Model>(p, dom, j, list.image[k], F, tj);
+    {
+      detail::copy_ghosts(list, inc, nt);
+#ifdef _OPENMP
+#pragma omp barrier
+#endif
+      detail::run_shares(list, inc, b, nt,
+                         [&](auto& pairs, std::size_t begin, std::size_t end, auto& events,
+                             const std::uint8_t* skip) {
+                           detail::pair_range<true>(model, p, pairs, dom, begin, end, dt, events,
+                                                    skip);
+                         });
     }
-    b.balance.record(t, detail::wall_seconds() - start, end - inc.bounds()[std::size_t(t)]);
   }
   b.balance.update();
   for (const Sink& local : b.sinks)
     sink.append(local);
-  const std::size_t np = p.size();
-  WETDEM_PARALLEL_FOR(nt)
-  for (std::size_t a = 0; a < np; ++a)
-    if (straddles[a])
-      detail::sum_pairs_of<Model>(p, a, inc, list, dom_in, b);
 }
 
 } // namespace wetdem

@@ -267,57 +267,32 @@ WETDEM_AVX WETDEM_INLINE bool lane_forces(const Model& model, const LaneData& s,
 }
 
 /// Where a four-pair kernel puts a pair's contribution: added to i's packed force (and with
-/// Torques, torque) and subtracted from j's, or, when Skipping and a particle is flagged, stored
-/// for the straddling sums.
+/// Torques, torque) and subtracted from j's, except, when Skipping, to particles flagged in
+/// `skip` (in the threaded kernel, those another thread sums).
 template <bool Skipping, bool Torques> struct LaneSink {
   Record* f;
   Record* t;
   const std::uint8_t* skip;
-  Vec3<double>* force;
-  Vec3<double>* torque;
 
-  WETDEM_AVX static Vec3<double> vec(__m256d r) {
-    alignas(32) double out[4];
-    _mm256_store_pd(out, r);
-    return Vec3<double>(out[0], out[1], out[2]);
-  }
   WETDEM_AVX static __m256d record(const Vec3<double>& a) {
     return _mm256_setr_pd(a[0], a[1], a[2], 0.0);
   }
-  /// A pair that adds nothing: only a straddling particle's stored contribution (zero) is due.
-  void put_none(std::size_t k, Index i, Index j) const {
-    if (!Skipping || !(skip[i] || skip[j]))
-      return;
-    force[k] = Vec3<double>::Zero();
-    if constexpr (Torques) {
-      torque[2 * k] = Vec3<double>::Zero();
-      torque[2 * k + 1] = Vec3<double>::Zero();
-    }
-  }
-  WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj) const {
-    put(k, i, j, F, ti, tj, F, tj);
+  WETDEM_AVX void put(Index i, Index j, __m256d F, __m256d ti, __m256d tj) const {
+    put_turned(i, j, F, ti, F, tj);
   }
   /// The same where j's share must be turned back from the image frame first (pairs across a
-  /// wedge's seam): Fj and tj_own are that share in j's own frame; stored values stay in i's.
-  WETDEM_AVX void put(std::size_t k, Index i, Index j, __m256d F, __m256d ti, __m256d tj,
-                      __m256d Fj, __m256d tj_own) const {
-    const bool si = Skipping && skip[i], sj = Skipping && skip[j];
-    if (Skipping && (si || sj)) {
-      force[k] = vec(F);
-      if constexpr (Torques) {
-        torque[2 * k] = vec(ti);
-        torque[2 * k + 1] = vec(tj);
-      }
-    }
-    if (!si) {
+  /// wedge's seam): Fj and tj are that share in j's own frame.
+  WETDEM_AVX void put_turned(Index i, Index j, __m256d F, __m256d ti, __m256d Fj,
+                             __m256d tj) const {
+    if (!(Skipping && skip[i])) {
       _mm256_store_pd(f[i].a, _mm256_add_pd(_mm256_load_pd(f[i].a), F));
       if constexpr (Torques)
         _mm256_store_pd(t[i].a, _mm256_add_pd(_mm256_load_pd(t[i].a), ti));
     }
-    if (!sj) {
+    if (!(Skipping && skip[j])) {
       _mm256_store_pd(f[j].a, _mm256_sub_pd(_mm256_load_pd(f[j].a), Fj));
       if constexpr (Torques)
-        _mm256_store_pd(t[j].a, _mm256_add_pd(_mm256_load_pd(t[j].a), tj_own));
+        _mm256_store_pd(t[j].a, _mm256_add_pd(_mm256_load_pd(t[j].a), tj));
     }
   }
 };
@@ -332,23 +307,18 @@ WETDEM_AVX WETDEM_INLINE void lane_pairs_block(const Model& model, const LaneDat
   if (lane_forces(model, data, b, F)) {
     const __m256d zero = _mm256_setzero_pd();
     for (std::size_t l = 0; l < m; ++l)
-      out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
-  } else if constexpr (Skipping) { // none touches: only the stored contributions are due
-    for (std::size_t l = 0; l < m; ++l)
-      out.put_none(k + l, b.i[l], b.j[l]);
+      out.put(b.i[l], b.j[l], F[l], zero, zero);
   }
 }
 
 /// Pairs [begin, end) of the list: their forces added to i and subtracted from j in list order,
-/// except, when Skipping, for particles flagged in `skip`, whose pairs' forces go to `stored[k]`
-/// instead (the threaded kernel's straddling particles). The model is taken by value so that its
-/// parameters stay in registers (the force stores cannot alias a local).
+/// except, when Skipping, to particles flagged in `skip` (LaneSink). The model is taken by value so
+/// that its parameters stay in registers (the force stores cannot alias a local).
 template <bool Skipping, class Model, class State>
 WETDEM_AVX void lane_pairs(const Model model, LaneStore& s, const PairList<State>& list,
-                           std::size_t begin, std::size_t end, const std::uint8_t* skip,
-                           Vec3<double>* stored) {
+                           std::size_t begin, std::size_t end, const std::uint8_t* skip) {
   const LaneData data = lane_data(s);
-  const LaneSink<Skipping, false> out{data.f, data.t, skip, stored, nullptr};
+  const LaneSink<Skipping, false> out{data.f, data.t, skip};
   const ListData pairs = list_data(list);
   // Full blocks with m = 4 a constant, so that the compiler unrolls the per-pair loops and keeps
   // the force records in registers (the dry pair loop 14 % faster than with m read every block).
@@ -374,10 +344,10 @@ WETDEM_AVX void scalar_block(const Model& model, const Particles<double>& p, Pai
   for (; k < end; ++k) {
     Vec3<double> F = Vec3<double>::Zero(), ti = Vec3<double>::Zero(), tj = Vec3<double>::Zero();
     const bool adds = pair_contribution(model, p, list, box, k, dt, 0.0, events, F, ti, tj);
-    if (adds || (Skipping && (out.skip[list.i[k]] || out.skip[list.j[k]])))
-      out.put(k, list.i[k], list.j[k], out.record(F), out.record(ti), out.record(tj),
-              out.record(box.from_image_vector(list.image[k], F)),
-              out.record(box.from_image_vector(list.image[k], tj)));
+    if (adds)
+      out.put_turned(list.i[k], list.j[k], out.record(F), out.record(ti),
+                     out.record(box.from_image_vector(list.image[k], F)),
+                     out.record(box.from_image_vector(list.image[k], tj)));
   }
 }
 
@@ -389,13 +359,12 @@ template <bool Skipping, class Model, class State, class Domain, class Events>
 WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>& p,
                                       PairList<State>& list, const Domain& box, LaneStore& s,
                                       std::size_t begin, std::size_t end, double dt, Events& events,
-                                      const std::uint8_t* skip, Vec3<double>* stored_force,
-                                      Vec3<double>* stored_torque) {
+                                      const std::uint8_t* skip) {
   static_assert(!std::is_empty_v<State>, "tangential models keep per-pair history");
   if (begin >= end)
     return;
   const LaneData data = lane_data(s);
-  const LaneSink<Skipping, true> out{data.f, data.t, skip, stored_force, stored_torque};
+  const LaneSink<Skipping, true> out{data.f, data.t, skip};
   State* const history = &list.state[0];
   const ListData pairs = list_data(list);
   const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5);
@@ -431,10 +400,8 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
                                           -std::int64_t(bonded[2]), -std::int64_t(bonded[3]))));
     const int keep_bits = _mm256_movemask_pd(keep);
     if ((keep_bits & ((1 << m) - 1)) == 0) { // nothing touches or holds: released, as scalar
-      for (std::size_t l = 0; l < m; ++l) {
+      for (std::size_t l = 0; l < m; ++l)
         Model::release(*st[l]);
-        out.put_none(k + l, b.i[l], b.j[l]);
-      }
       continue;
     }
     LaneContact c;
@@ -481,8 +448,8 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
     lane_records(Ti, Tir);
     lane_records(Tj, Tjr);
     for (std::size_t l = 0; l < m; ++l)
-      if ((keep_bits & (1 << l)) || Skipping)
-        out.put(k + l, b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
+      if (keep_bits & (1 << l))
+        out.put(b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
   }
 }
 #endif

@@ -182,10 +182,9 @@ WETDEM_AVX512 WETDEM_INLINE void lane_forces8(const Model& model, const LaneData
 /// an A/B probe). A block where nothing touches pays its square root and division for it.
 template <bool Skipping, class Model, class State>
 WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<State>& list,
-                               std::size_t begin, std::size_t end, const std::uint8_t* skip,
-                               Vec3<double>* stored) {
+                               std::size_t begin, std::size_t end, const std::uint8_t* skip) {
   const LaneData data = lane_data(s);
-  const LaneSink<Skipping, false> out{data.f, data.t, skip, stored, nullptr};
+  const LaneSink<Skipping, false> out{data.f, data.t, skip};
   const ShiftLanes8 shifts = shift_lanes8(data);
   const ListData pairs = list_data(list);
   std::size_t k = begin;
@@ -201,10 +200,7 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
         lane_forces8(model, data, b, g, F);
         const __m256d zero = _mm256_setzero_pd();
         for (std::size_t l = 0; l < 8; ++l)
-          out.put(k + l, b.i[l], b.j[l], F[l], zero, zero);
-      } else if constexpr (Skipping) {
-        for (std::size_t l = 0; l < 8; ++l)
-          out.put_none(k + l, b.i[l], b.j[l]);
+          out.put(b.i[l], b.j[l], F[l], zero, zero);
       }
       g = next;
     }
@@ -220,10 +216,9 @@ template <bool Skipping, class Model, class State, class Domain, class Events>
 WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<double>& p,
                                           PairList<State>& list, const Domain& box, LaneStore& s,
                                           std::size_t begin, std::size_t end, double dt,
-                                          Events& events, const std::uint8_t* skip,
-                                          Vec3<double>* stored_force, Vec3<double>* stored_torque) {
+                                          Events& events, const std::uint8_t* skip) {
   const LaneData data = lane_data(s);
-  const LaneSink<Skipping, true> out{data.f, data.t, skip, stored_force, stored_torque};
+  const LaneSink<Skipping, true> out{data.f, data.t, skip};
   State* const history = &list.state[0];
   const Lane8 zero = lane8(0.0), half = lane8(0.5);
   const ShiftLanes8 shifts = shift_lanes8(data);
@@ -250,10 +245,8 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
     const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
     const Mask8 keep = Mask8(_mm512_cmp_pd_mask(d2, act * act, _CMP_NGE_UQ) | bonded);
     if (keep == 0) { // nothing touches or holds: released, as scalar
-      for (std::size_t l = 0; l < 8; ++l) {
+      for (std::size_t l = 0; l < 8; ++l)
         Model::release(*st[l]);
-        out.put_none(k + l, b.i[l], b.j[l]);
-      }
       continue;
     }
     const LaneVec8 spin_i = lane_vec8(data.w, b.i), spin_j = lane_vec8(data.w, b.j);
@@ -295,12 +288,11 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
     lane_records8({ki * nt.x, ki * nt.y, ki * nt.z}, Tir);
     lane_records8({kj * nt.x, kj * nt.y, kj * nt.z}, Tjr);
     for (std::size_t l = 0; l < 8; ++l)
-      if ((keep & (1 << l)) || Skipping)
-        out.put(k + l, b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
+      if (keep & (1 << l))
+        out.put(b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
   }
   if (k < end)
-    lane_pairs_tangential<Skipping>(model, p, list, box, s, k, end, dt, events, skip, stored_force,
-                                    stored_torque);
+    lane_pairs_tangential<Skipping>(model, p, list, box, s, k, end, dt, events, skip);
 }
 
 } // namespace wetdem::detail
@@ -324,27 +316,25 @@ template <class Model> bool uses_lanes8() {
 template <bool Skipping, class Model, class State, class Domain, class Events>
 void lane_kernel(const Model& model, const Particles<double>& p, PairList<State>& list,
                  const Domain& box, LaneStore& s, std::size_t begin, std::size_t end, double dt,
-                 Events& events, const std::uint8_t* skip, Vec3<double>* stored_force,
-                 Vec3<double>* stored_torque) {
+                 Events& events, const std::uint8_t* skip) {
   const bool wide = uses_lanes8<Model>();
   if constexpr (Model::lanes_normal) {
 #if WETDEM_HAS_LANES512
     if constexpr (Model::lanes8_normal)
       if (wide)
-        return lane_pairs8<Skipping>(model, s, list, begin, end, skip, stored_force);
+        return lane_pairs8<Skipping>(model, s, list, begin, end, skip);
 #endif
-    (void)p, (void)box, (void)dt, (void)events, (void)stored_torque, (void)wide;
-    lane_pairs<Skipping>(model, s, list, begin, end, skip, stored_force);
+    (void)p, (void)box, (void)dt, (void)events, (void)wide;
+    lane_pairs<Skipping>(model, s, list, begin, end, skip);
   } else {
 #if WETDEM_HAS_LANES512
     if constexpr (Model::lanes8_tangential)
       if (wide)
         return lane_pairs_tangential8<Skipping>(model, p, list, box, s, begin, end, dt, events,
-                                                skip, stored_force, stored_torque);
+                                                skip);
 #endif
     (void)wide;
-    lane_pairs_tangential<Skipping>(model, p, list, box, s, begin, end, dt, events, skip,
-                                    stored_force, stored_torque);
+    lane_pairs_tangential<Skipping>(model, p, list, box, s, begin, end, dt, events, skip);
   }
 }
 

@@ -43,6 +43,15 @@ inline int thread_index() {
 #endif
 }
 
+/// Threads in the current parallel region (1 outside one).
+inline int team_size() {
+#ifdef _OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
+
 /// Contiguous share [begin, end) of n items for thread t of `threads`.
 struct Share {
   std::size_t begin, end;
