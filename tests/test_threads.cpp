@@ -161,7 +161,7 @@ struct WetTwin {
 };
 } // namespace
 
-TEST_CASE("the threaded kernel's split marks exactly the particles two threads share",
+TEST_CASE("the threaded kernel's split marks the particles threads share and who sums each",
           "[threads]") {
   // A random packing's list, split for 2, 3 and 7 threads, checked pair by pair against the
   // bounds (not through the incidence the split itself reads). A particle left to one thread
@@ -210,18 +210,38 @@ TEST_CASE("the threaded kernel's split marks exactly the particles two threads s
     CHECK(ghosts > 0);
     CHECK(marked < p.size() / 2); // a thin slice near the share boundaries
   }
+  const PairIncidence& inc = list.incidence(p.size());
+  const std::size_t n = pairs.size();
+  CHECK_THROWS_AS(inc.split({0, n / 2, n - 1}), std::invalid_argument);    // misses the end
+  CHECK_THROWS_AS(inc.split({0, n / 2, n / 3, n}), std::invalid_argument); // not rising
+  CHECK_THROWS_AS(inc.split({n}), std::invalid_argument);                  // no share
 }
 
 TEST_CASE("a team smaller than the threads asked for still evaluates every share", "[threads]") {
-  // Inside another parallel region (nesting off) the kernel's region gets one thread for three
-  // shares: that thread must take them all, each with its own copy of its ghosts.
+  // Inside another parallel region (nesting off) the kernel's and the rebuild's regions get one
+  // thread for three shares: that thread must take them all (the kernel's each with its own copy
+  // of its ghosts), giving the serial list and the serial forces, history and events.
   WetTwin w(8, 1500, 0.014);
   auto &p = w.p, &q = w.q;
   auto &ev_serial = w.ev_serial, &ev_threaded = w.ev_threaded;
 #ifdef _OPENMP
   const int levels = omp_get_max_active_levels();
+  const int dynamic = omp_get_dynamic();
   omp_set_max_active_levels(1);
+  omp_set_dynamic(0); // else the outer region may get one thread and the inner one three
 #endif
+  q.x[0] += Vec3<double>(1e-5, 0, 0); // a rebuild with a change to find: one particle moved
+  p.x[0] = q.x[0];
+  w.serial.rebuild(p, w.box);
+#ifdef _OPENMP
+#pragma omp parallel num_threads(2)
+#pragma omp master
+#endif
+  w.threaded.rebuild(q, w.box, 3);
+  const auto &ls = w.serial.pairs(), &lt = w.threaded.pairs();
+  CHECK(ls.i == lt.i);
+  CHECK(ls.j == lt.j);
+  CHECK(ls.image == lt.image);
   for (bool lanes : {true, false}) {
     detail::lanes_enabled() = lanes;
     p.reset_forces(Vec3<double>(0, 0, -9.81));
@@ -253,9 +273,22 @@ TEST_CASE("a team smaller than the threads asked for still evaluates every share
   detail::lanes_enabled() = true;
 #ifdef _OPENMP
   omp_set_max_active_levels(levels);
+  omp_set_dynamic(dynamic);
 #endif
   REQUIRE(ev_serial.size() == ev_threaded.size());
   CHECK(ev_serial.size() > 0);
+  for (std::size_t e = 0; e < ev_serial.size(); ++e) {
+    CHECK(ev_serial.events()[e].contact == ev_threaded.events()[e].contact);
+    CHECK(ev_serial.events()[e].kind == ev_threaded.events()[e].kind);
+  }
+  std::size_t different = 0;
+  for (std::size_t k = 0; k < ls.size(); ++k) {
+    const auto &a = ls.state[k], &b = lt.state[k];
+    different += std::memcmp(&std::get<1>(a), &std::get<1>(b), sizeof(std::get<1>(a))) != 0;
+    different += std::memcmp(std::get<2>(a).spring.data(), std::get<2>(b).spring.data(),
+                             3 * sizeof(double)) != 0;
+  }
+  CHECK(different == 0);
 }
 
 namespace {
@@ -360,6 +393,7 @@ TEST_CASE("shares moved by the balance leave the forces bitwise unchanged", "[th
   const std::size_t n = threaded.pairs().size();
   run_balance(buffers.balance, {3e-9, 1e-9}, n, 12);
   for (int call = 0; call < 3; ++call) {
+    detail::lanes_enabled() = call != 1; // the second call on the one-pair path
     p.reset_forces(Vec3<double>(0, 0, -9.81));
     q.reset_forces(Vec3<double>(0, 0, -9.81));
     evaluate_pairs(model, p, serial.pairs(), box, 1e-5, ev_serial);
@@ -372,6 +406,7 @@ TEST_CASE("shares moved by the balance leave the forces bitwise unchanged", "[th
     CHECK(std::memcmp(p.f.data(), q.f.data(), p.size() * sizeof(p.f[0])) == 0);
     CHECK(std::memcmp(p.torque.data(), q.torque.data(), p.size() * sizeof(p.torque[0])) == 0);
   }
+  detail::lanes_enabled() = true;
   // History: the bridges formed on touching pairs and the springs' elongations.
   const auto& a = serial.pairs();
   const auto& b = threaded.pairs();

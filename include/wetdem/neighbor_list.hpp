@@ -67,9 +67,9 @@ template <class State> struct PairList {
 
 /// For each particle, the list slots of its pairs in increasing slot order (compressed rows):
 /// entries start[a] .. start[a+1]-1 of `entry` belong to particle a; an entry is 2 k + 1 when the
-/// particle is the partner j of pair k, 2 k when it is i. Summing a particle's pair forces in this
-/// order adds them in the same order as the serial kernel does, so the threaded kernel, which sums
-/// per particle, gives bitwise the same forces.
+/// particle is the partner j of pair k, 2 k when it is i. The threaded kernel splits the list by
+/// it (split(): which particles straddle shares, which thread sums each, the pairs a thread
+/// evaluates again for its own).
 struct PairIncidence {
   std::vector<std::uint32_t> start, entry;
 
@@ -91,13 +91,18 @@ struct PairIncidence {
   }
 
   /// Splits the list's slots into contiguous shares, one per thread (thread t takes slots
-  /// bounds[t] .. bounds[t + 1] - 1), and marks the particles whose pairs straddle two shares.
+  /// bounds[t] .. bounds[t + 1] - 1), and marks the particles whose pairs straddle shares.
   /// Such a particle belongs to the thread of its last share: that thread evaluates again, before
   /// its own share, the particle's pairs that earlier shares hold (ghosts(t), in list order), and
   /// so sums all of the particle's pairs in list order by itself; the threads whose shares hold
   /// those pairs evaluate them too (and keep their history) but add nothing to the particle.
   /// Kept until the next build.
   void split(std::vector<std::size_t> bounds) const {
+    const std::size_t pairs = entry.size() / 2;
+    if (bounds.size() < 2 || bounds.front() != 0 || bounds.back() != pairs ||
+        !std::is_sorted(bounds.begin(), bounds.end()))
+      detail::invalid("bounds.size()", bounds.size(),
+                      "threads + 1 entries, rising from 0 to the list's size");
     bounds_ = std::move(bounds);
     const std::size_t np = start.size() - 1, nt = bounds_.size() - 1;
     auto share_of = [&](std::size_t k) {
@@ -175,7 +180,7 @@ public:
   /// Particles in the traversal order of the last rebuild (cell by cell, by id in a cell).
   const std::vector<Index>& order() const { return order_; }
   std::size_t rebuilds() const { return rebuilds_; }
-  /// The pairs of each particle (for kernels that sum per particle), built on first use after
+  /// The pairs of each particle (for the threaded kernel's split), built on first use after
   /// the list changed. Call it again after editing the list's indices by hand: it is rebuilt
   /// whenever the list size or the particle count changed, or after rebuild, assign, restore
   /// and permute.
@@ -456,12 +461,11 @@ private:
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nt)
 #endif
-    {
-      const int t = detail::thread_index();
+    detail::each_share(nt, [&](int t) {
       auto& out = parts_[std::size_t(t)];
       out.clear();
       scan(first_cell(cells, t, nt), first_cell(cells, t + 1, nt), out);
-    }
+    });
     for (const auto& part : parts_)
       candidates_.insert(candidates_.end(), part.begin(), part.end());
   }

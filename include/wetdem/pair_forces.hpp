@@ -217,13 +217,6 @@ template <class State> std::vector<PairList<State>>& ghost_lists(int shares) {
   return lists;
 }
 
-/// The shares the calling thread takes in a parallel region for nt shares: t = its index, then
-/// t + team size, ... (one, unless the team is smaller than nt).
-template <class F> void each_share(int nt, const F& f) {
-  for (int t = thread_index(); t < nt; t += team_size())
-    f(t);
-}
-
 /// Copies the ghosts of the calling thread's shares with their history as it is now: called
 /// before the region's barrier, ahead of any thread writing history in its own share, so that
 /// evaluating the copies later changes nothing of the real list and sees the history the
@@ -316,8 +309,9 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 /// too sums all its pairs in list order, with nothing stored for another thread to read. Every
 /// particle's sum thus runs over its pairs in list order, as in the serial kernel: forces, torques,
 /// contact history and the order of events are bitwise the same for any thread count and any
-/// shares; with one thread (or without OpenMP) it is the serial kernel. (The four-pair kernels add
-/// a zero for a pair that does not touch where another pair of its block does, and which pairs
+/// shares; with one thread (or without OpenMP) it is the serial kernel. (The lane kernels of
+/// normal-only models add a zero for a pair that does not touch where another pair of its block
+/// does, and which pairs
 /// share a block depends on the shares; a zero leaves a sum unchanged bit for bit, since sums start
 /// from +0 or a nonzero value and so are never -0, the one value that adding +0 would change.
 /// Particles::reset_forces guarantees that start for any gravity. Forces a user sets by hand

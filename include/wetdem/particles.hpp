@@ -114,9 +114,9 @@ public:
     if (n == 0)
       return;
     // + 0 turns a -0 component into +0: every force sum then starts from +0 or a nonzero value
-    // and is never -0, so adding a zero contribution leaves it bitwise unchanged (the threaded
-    // kernels add the zeros of straddling particles' pairs that add nothing, the serial one
-    // skips them).
+    // and is never -0, so adding a zero contribution leaves it bitwise unchanged (the lane
+    // kernels of normal-only models add the zeros of pairs that do not touch in a block where
+    // another does, and which pairs share a block depends on the threads' shares).
     const T g[3] = {gravity[0] + T(0), gravity[1] + T(0), gravity[2] + T(0)};
     const T* const mass = m.data();
     const T* const inv = inv_m.data();

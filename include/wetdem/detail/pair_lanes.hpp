@@ -268,7 +268,8 @@ WETDEM_AVX WETDEM_INLINE bool lane_forces(const Model& model, const LaneData& s,
 
 /// Where a four-pair kernel puts a pair's contribution: added to i's packed force (and with
 /// Torques, torque) and subtracted from j's, except, when Skipping, to particles flagged in
-/// `skip` (in the threaded kernel, those another thread sums).
+/// `skip` (in the threaded kernel, those another thread sums; for a thread's ghosts, all but its
+/// own straddling particles).
 template <bool Skipping, bool Torques> struct LaneSink {
   Record* f;
   Record* t;

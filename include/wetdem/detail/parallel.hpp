@@ -52,6 +52,13 @@ inline int team_size() {
 #endif
 }
 
+/// The shares the calling thread takes in a parallel region for nt shares: t = its index, then
+/// t + team size, ... (one, unless the team is smaller than nt).
+template <class F> void each_share(int nt, const F& f) {
+  for (int t = thread_index(); t < nt; t += team_size())
+    f(t);
+}
+
 /// Contiguous share [begin, end) of n items for thread t of `threads`.
 struct Share {
   std::size_t begin, end;
