@@ -66,10 +66,10 @@ template <class State> struct PairList {
 };
 
 /// For each particle, the list slots of its pairs in increasing slot order (compressed rows):
-/// entries start[a] .. start[a+1]-1 of `entry` belong to particle a; an entry is 2 k + 1 when the
-/// particle is the partner j of pair k, 2 k when it is i. The threaded kernel splits the list by
-/// it (split(): which particles straddle shares, which thread sums each, the pairs a thread
-/// evaluates again for its own).
+/// entries start[a] .. start[a+1]-1 of `entry` are the slots of particle a's pairs, two entries
+/// per pair (one for each of its particles). The threaded kernel splits the list by it (split():
+/// which particles straddle shares, which thread sums each, the pairs a thread evaluates again for
+/// its own).
 struct PairIncidence {
   std::vector<std::uint32_t> start, entry;
 
@@ -85,8 +85,8 @@ struct PairIncidence {
     entry.resize(start[particles]);
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::size_t k = 0; k < list.size(); ++k) {
-      entry[fill[list.i[k]]++] = std::uint32_t(2 * k);
-      entry[fill[list.j[k]]++] = std::uint32_t(2 * k + 1);
+      entry[fill[list.i[k]]++] = std::uint32_t(k);
+      entry[fill[list.j[k]]++] = std::uint32_t(k);
     }
   }
 
@@ -114,24 +114,22 @@ struct PairIncidence {
     straddle_.assign(np, 0);
     skip_.assign(2 * nt * np, 0);
     ghosts_.assign(nt, {});
+    for (std::size_t t = 0; t < nt; ++t) // ghosts add to nothing but the thread's own (below)
+      std::fill_n(skip_.begin() + std::ptrdiff_t((2 * t + 1) * np), np, std::uint8_t(1));
     for (std::size_t a = 0; a < np; ++a) {
-      for (std::size_t t = 0; t < nt; ++t)
-        skip_[(2 * t + 1) * np + a] = 1;
       if (start[a] == start[a + 1])
         continue;
-      const std::size_t first = share_of(entry[start[a]] >> 1);
-      const std::size_t last = share_of(entry[start[a + 1] - 1] >> 1);
+      const std::size_t first = share_of(entry[start[a]]);
+      const std::size_t last = share_of(entry[start[a + 1] - 1]);
       if (first == last)
         continue;
       straddle_[a] = 1;
       skip_[(2 * last + 1) * np + a] = 0;
       for (std::size_t t = 0; t < nt; ++t)
         skip_[2 * t * np + a] = t != last;
-      for (std::uint32_t q = start[a]; q < start[a + 1]; ++q) {
-        const std::size_t k = entry[q] >> 1;
-        if (share_of(k) != last)
-          ghosts_[last].push_back(std::uint32_t(k));
-      }
+      for (std::uint32_t q = start[a]; q < start[a + 1]; ++q)
+        if (share_of(entry[q]) != last)
+          ghosts_[last].push_back(entry[q]);
     }
     for (auto& g : ghosts_) { // a pair whose two particles both belong to the thread: once
       std::sort(g.begin(), g.end());

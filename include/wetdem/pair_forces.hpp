@@ -231,31 +231,49 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt) 
   });
 }
 
-/// The pair work of the calling thread's shares after copy_ghosts and a barrier: first each
-/// share's ghosts (adding only to the straddling particles the share owns, events dropped), then
-/// its own slots (history kept, events to its sink), adding to all but other shares' straddling
-/// particles. run(list, begin, end, events, skip) evaluates slots of a list.
-template <class State, class T, class Sink, class Run>
-void run_shares(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
-                int nt, const Run& run) {
-  each_share(nt, [&](int t) {
-    const double start = wall_seconds();
-    PairList<State>& ghosts = ghost_lists<State>(nt)[std::size_t(t)];
-    NoEvents dropped;
-    if (ghosts.size() > 0)
-      run(ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
-    Sink& local = b.sinks[std::size_t(t)];
-    local.clear();
-    const std::size_t begin = inc.bounds()[std::size_t(t)], end = inc.bounds()[std::size_t(t) + 1];
-    if (begin < end)
-      run(list, begin, end, local, inc.skip(t, false));
-    b.balance.record(t, wall_seconds() - start, end - begin);
-  });
+/// The threaded kernel's parallel region. Each thread, for its shares t: prepare(t) (the lane
+/// kernel packs its particles) and copy_ghosts, all before one barrier, so before any thread
+/// writes history; then each share's ghosts (adding only to the straddling particles the share
+/// owns, events dropped) and its own slots (history kept, events to its sink, adding to all but
+/// other shares' straddling particles), timed for the balance; then, after a second barrier,
+/// finish(t) (the lane kernel unpacks). run(list, begin, end, events, skip) evaluates slots of a
+/// list.
+template <class State, class T, class Sink, class Prepare, class Run, class Finish>
+void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
+                 int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
+#ifdef _OPENMP
+#pragma omp parallel num_threads(nt)
+#endif
+  {
+    each_share(nt, prepare);
+    copy_ghosts(list, inc, nt);
+#ifdef _OPENMP
+#pragma omp barrier
+#endif
+    each_share(nt, [&](int t) {
+      const double start = wall_seconds();
+      PairList<State>& ghosts = ghost_lists<State>(nt)[std::size_t(t)];
+      NoEvents dropped;
+      if (ghosts.size() > 0)
+        run(ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
+      Sink& local = b.sinks[std::size_t(t)];
+      local.clear();
+      const std::size_t begin = inc.bounds()[std::size_t(t)];
+      const std::size_t end = inc.bounds()[std::size_t(t) + 1];
+      if (begin < end)
+        run(list, begin, end, local, inc.skip(t, false));
+      b.balance.record(t, wall_seconds() - start, end - begin);
+    });
+#ifdef _OPENMP
+#pragma omp barrier
+#endif
+    each_share(nt, finish);
+  }
 }
 
 #if WETDEM_HAS_LANES
-/// The four-pair kernel on nt threads: each packs its share of the particles and copies its
-/// ghosts, does its pair work (run_shares) on the shared packed store, and unpacks its particles.
+/// The four-pair kernel on nt threads (pair_region): each thread packs its share of the
+/// particles, evaluates on the shared packed store, and unpacks its particles.
 template <class Model, class Domain, class Sink>
 void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
                           PairList<typename Model::state_type>& list, const Domain& box, double dt,
@@ -264,31 +282,19 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   const std::size_t np = p.size();
   s.resize(np, Model::has_tangential);
   s.set_shifts(box);
-#ifdef _OPENMP
-#pragma omp parallel num_threads(nt)
-#endif
-  {
-    each_share(nt, [&](int t) {
-      const Share mine = share(np, t, nt);
-      s.pack(p, mine.begin, mine.end);
-    });
-    copy_ghosts(list, inc, nt);
-#ifdef _OPENMP
-#pragma omp barrier
-#endif
-    run_shares(list, inc, b, nt,
-               [&](auto& pairs, std::size_t begin, std::size_t end, auto& events,
-                   const std::uint8_t* skip) {
-                 lane_kernel<true>(model, p, pairs, box, s, begin, end, dt, events, skip);
-               });
-#ifdef _OPENMP
-#pragma omp barrier
-#endif
-    each_share(nt, [&](int t) {
-      const Share mine = share(np, t, nt);
-      s.unpack(p, mine.begin, mine.end);
-    });
-  }
+  pair_region(
+      list, inc, b, nt,
+      [&](int t) {
+        const Share mine = share(np, t, nt);
+        s.pack(p, mine.begin, mine.end);
+      },
+      [&](auto& pairs, std::size_t begin, std::size_t end, auto& events, const std::uint8_t* skip) {
+        lane_kernel<true>(model, p, pairs, box, s, begin, end, dt, events, skip);
+      },
+      [&](int t) {
+        const Share mine = share(np, t, nt);
+        s.unpack(p, mine.begin, mine.end);
+      });
 }
 #endif
 
@@ -342,23 +348,14 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
     }
   }
 #endif
-  if (!done) {
-#ifdef _OPENMP
-#pragma omp parallel num_threads(nt)
-#endif
-    {
-      detail::copy_ghosts(list, inc, nt);
-#ifdef _OPENMP
-#pragma omp barrier
-#endif
-      detail::run_shares(list, inc, b, nt,
-                         [&](auto& pairs, std::size_t begin, std::size_t end, auto& events,
-                             const std::uint8_t* skip) {
-                           detail::pair_range<true>(model, p, pairs, dom, begin, end, dt, events,
-                                                    skip);
-                         });
-    }
-  }
+  if (!done)
+    detail::pair_region(
+        list, inc, b, nt, [](int) {},
+        [&](auto& pairs, std::size_t begin, std::size_t end, auto& events,
+            const std::uint8_t* skip) {
+          detail::pair_range<true>(model, p, pairs, dom, begin, end, dt, events, skip);
+        },
+        [](int) {});
   b.balance.update();
   for (const Sink& local : b.sinks)
     sink.append(local);
