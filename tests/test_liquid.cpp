@@ -55,6 +55,13 @@ struct Cluster {
     liquid.migrate(model, p, pairs, walls, pair_events, wall_events);
     pair_events.clear();
   }
+  /// migrate() given the pairs of each particle, as Simulation does.
+  void migrate_with_rows() {
+    PairIncidence rows;
+    rows.build(pairs, p.size());
+    liquid.migrate(model, p, pairs, rows, walls, pair_events, wall_events);
+    pair_events.clear();
+  }
 };
 
 } // namespace
@@ -177,6 +184,46 @@ TEST_CASE("simultaneous ruptures and formations are applied independently of eve
   CHECK(f0 == Approx(3 * nl * 18 / 33).epsilon(1e-13));
   CHECK(f3 == Approx(3 * nl * 15 / 33).epsilon(1e-13));
   CHECK(total == Approx(76 * nl).epsilon(1e-15));
+}
+
+TEST_CASE("migration given each particle's pairs: the same rules, steps apart, stale rows refused",
+          "[liquid]") {
+  // The scene of the test above, then a second step in which the overflowing bridge 0-3
+  // ruptures while 3-5 forms: only this step's ruptured ends may share (0 and 3 were marked
+  // in the first step too; 1, 2 and 4 were, and must not be now).
+  Cluster c(6);
+  const auto k01 = c.bond(0, 1, 20 * nl), k02 = c.bond(0, 2, 16 * nl), k03 = c.bond(0, 3, 10 * nl),
+             k34 = c.bond(3, 4, 30 * nl), k15 = c.bond(1, 5, 8 * nl);
+  for (auto k : {k01, k02, k34})
+    c.rupture(k);
+  c.migrate_with_rows();
+  CHECK(c.volume(k03) == Approx(40 * nl).epsilon(1e-14));
+  CHECK(c.liquid.film[0] == Approx(3 * nl * 18 / 33).epsilon(1e-13));
+  CHECK(c.liquid.film[1] == Approx(0.0).margin(1e-30)); // its half went to 1-5
+  CHECK(c.volume(k15) == Approx(18 * nl).epsilon(1e-14));
+  CHECK(c.liquid.film[2] == Approx(8 * nl).epsilon(1e-14));
+  CHECK(c.liquid.film[4] == Approx(15 * nl).epsilon(1e-14));
+
+  const double before = c.total(), f0 = c.liquid.film[0], f3 = c.liquid.film[3];
+  const auto k35 = c.bond(3, 5, 0);
+  c.rupture(k03);
+  c.pair_events.formed(Index(k35), 0.0);
+  c.migrate_with_rows();
+  // 0 has no wet bridge left: 20 nl to its film. 3 has only the new, still empty bridge 3-5
+  // (it receives nothing: it was not wet when 0-3 broke): 20 nl to its film, then 3-5 takes
+  // films 3 and 5 (0) in proportion, i.e. all of film 3.
+  CHECK(c.liquid.film[0] == Approx(f0 + 20 * nl).epsilon(1e-14));
+  CHECK(c.volume(k35) == Approx(f3 + 20 * nl).epsilon(1e-13));
+  CHECK(c.liquid.film[3] == Approx(0.0).margin(1e-24));
+  CHECK(c.volume(k15) == Approx(18 * nl).epsilon(1e-14)); // 1 was marked only last step
+  CHECK(c.total() == Approx(before).epsilon(1e-15));
+
+  PairIncidence stale;
+  stale.build(c.pairs, c.p.size());
+  c.rupture(c.bond(2, 4, 5 * nl)); // a wet rupture: the step needs the rows
+  CHECK_THROWS_WITH(
+      c.liquid.migrate(c.model, c.p, c.pairs, stale, c.walls, c.pair_events, c.wall_events),
+      Has("incidence.entry.size()"));
 }
 
 TEST_CASE("two spheres: bridge from films, force, rupture at S_c, liquid back in the films",

@@ -22,6 +22,7 @@
 /// that, in the (deterministic) order of the contact list.
 
 #include <algorithm>
+#include <type_traits>
 #include <vector>
 
 #include "contact_events.hpp"
@@ -104,21 +105,39 @@ public:
   }
 
   /// Applies the bridge events of one step. `walls` is a Walls<> (or any type with
-  /// each_contact_list); events are those recorded by the force evaluation of this step.
+  /// each_contact_list); events are those recorded by the force evaluation of this step. Steps
+  /// with a wet rupture need the pairs of the particles that lost a bridge: this form finds
+  /// them by building the list's PairIncidence (O(pairs)); pass one you keep (the next form) to
+  /// make migration O(events).
   template <class Model, class WallSet>
   void migrate(const Model& model, const Particles<T>& p,
                PairList<typename Model::state_type>& pairs, WallSet& walls,
                const ContactEvents<T>& pair_events, const ContactEvents<T>& wall_events) {
-    static_assert(Model::can_bond, "LiquidMigration needs a bridge law (WillettCapillary)");
-    resize(p.size());
-    const Capillary& cap = model.template get<Capillary>();
-    wall_ruptures<Model>(walls, wall_events);
-    if (p_.order == RuleOrder::simultaneous) {
-      pair_ruptures_together<Model>(cap, p, pairs, pair_events);
-      formations_together<Model>(cap, p, pairs, walls, pair_events, wall_events);
+    auto build = [&]() -> const PairIncidence& {
+      own_.build(pairs, p.size());
+      return own_;
+    };
+    migrate(model, p, pairs, build, walls, pair_events, wall_events);
+  }
+  /// The same with the pairs of each particle given: `rows` is a PairIncidence built from
+  /// `pairs` as they are now, or a callable returning one, called only in a step that needs it
+  /// (Simulation passes [&] { return neighbors.incidence(p.size()); }: NeighborList keeps one
+  /// per list). The work is then in proportion to the events and the pairs of the particles they
+  /// touch, not to the scene.
+  template <class Model, class WallSet, class Rows>
+  void migrate(const Model& model, const Particles<T>& p,
+               PairList<typename Model::state_type>& pairs, Rows&& rows, WallSet& walls,
+               const ContactEvents<T>& pair_events, const ContactEvents<T>& wall_events) {
+    using R = std::remove_reference_t<Rows>;
+    if constexpr (std::is_invocable_r_v<const PairIncidence&, R&>) {
+      rows_ = {&rows, [](void* f) -> const PairIncidence& { return (*static_cast<R*>(f))(); }};
     } else {
-      sequential<Model>(cap, p, pairs, walls, pair_events, wall_events);
+      static_assert(std::is_same_v<std::decay_t<Rows>, PairIncidence>,
+                    "rows: a PairIncidence or a callable returning const PairIncidence&");
+      rows_ = {const_cast<PairIncidence*>(&rows),
+               [](void* r) -> const PairIncidence& { return *static_cast<PairIncidence*>(r); }};
     }
+    apply<Model>(model, p, pairs, walls, pair_events, wall_events);
   }
 
   /// Liquid in films, particle bridges and wall bridges.
@@ -165,6 +184,42 @@ public:
   }
 
 private:
+  template <class Model, class WallSet>
+  void apply(const Model& model, const Particles<T>& p, PairList<typename Model::state_type>& pairs,
+             WallSet& walls, const ContactEvents<T>& pair_events,
+             const ContactEvents<T>& wall_events) {
+    static_assert(Model::can_bond, "LiquidMigration needs a bridge law (WillettCapillary)");
+    resize(p.size());
+    const Capillary& cap = model.template get<Capillary>();
+    wall_ruptures<Model>(walls, wall_events);
+    if (p_.order == RuleOrder::simultaneous) {
+      pair_ruptures_together<Model>(cap, p, pairs, pair_events);
+      formations_together<Model>(cap, p, pairs, walls, pair_events, wall_events);
+    } else {
+      sequential<Model>(cap, p, pairs, walls, pair_events, wall_events);
+    }
+  }
+
+  /// Particles flagged during one step's migration, listed so that the flags are cleared in
+  /// proportion to their number (at the next use, so that an exception leaves nothing stale).
+  struct Marks {
+    std::vector<std::uint32_t> count; ///< per particle, 0 unless listed
+    std::vector<Index> list;          ///< the particles with count > 0, in order of marking
+    void start(std::size_t n) {
+      if (count.size() != n) {
+        count.assign(n, 0);
+      } else {
+        for (Index m : list)
+          count[m] = 0;
+      }
+      list.clear();
+    }
+    void add(Index m) {
+      if (count[m]++ == 0)
+        list.push_back(m);
+    }
+  };
+
   template <class Model, class S> static auto& bridge(S& s) {
     return Model::template state_of<Capillary>(s);
   }
@@ -198,37 +253,43 @@ private:
     return Capillary::bonded(b) && (p_.share == RuptureShare::all_contacts || b.volume > T(0));
   }
 
-  /// Receiving contacts of every particle that lost a bridge this step, as adjacency lists.
+  /// The pairs of each particle, from migrate()'s rows, checked against the list.
+  template <class S> const PairIncidence& rows(const PairList<S>& pairs, std::size_t n) {
+    const PairIncidence& inc = rows_.get(rows_.source);
+    if (inc.start.size() != n + 1 || inc.entry.size() != 2 * pairs.size())
+      detail::invalid("incidence.entry.size()", inc.entry.size(),
+                      "twice the pair count, built for the current list and particle count");
+    return inc;
+  }
+
+  /// Receiving contacts of every particle that lost a bridge this step (ruptured_.list), each
+  /// particle's in list order: adjacent_[first_[m]] .. adjacent_[first_[m] + degree_[m] - 1].
   template <class Model>
   void receivers(const Particles<T>& p, const PairList<typename Model::state_type>& pairs) {
-    degree_.assign(p.size(), 0);
-    for (std::size_t k = 0; k < pairs.size(); ++k)
-      if ((marked_[pairs.i[k]] | marked_[pairs.j[k]]) && receives<Model>(pairs.state[k])) {
-        degree_[pairs.i[k]] += marked_[pairs.i[k]];
-        degree_[pairs.j[k]] += marked_[pairs.j[k]];
-      }
-    start_.assign(p.size() + 1, 0);
-    for (std::size_t m = 0; m < p.size(); ++m)
-      start_[m + 1] = start_[m] + degree_[m];
-    adjacent_.resize(start_.back());
-    std::vector<std::size_t> fill(start_.begin(), start_.end() - 1);
-    for (std::size_t k = 0; k < pairs.size(); ++k)
-      if ((marked_[pairs.i[k]] | marked_[pairs.j[k]]) && receives<Model>(pairs.state[k])) {
-        if (marked_[pairs.i[k]])
-          adjacent_[fill[pairs.i[k]]++] = k;
-        if (marked_[pairs.j[k]])
-          adjacent_[fill[pairs.j[k]]++] = k;
-      }
+    const PairIncidence& inc = rows(pairs, p.size());
+    degree_.resize(p.size());
+    first_.resize(p.size());
+    adjacent_.clear();
+    for (Index m : ruptured_.list) {
+      first_[m] = adjacent_.size();
+      for (std::uint32_t q = inc.start[m]; q < inc.start[m + 1]; ++q)
+        if (receives<Model>(pairs.state[inc.entry[q]]))
+          adjacent_.push_back(inc.entry[q]);
+      degree_[m] = adjacent_.size() - first_[m];
+    }
   }
 
   template <class Model>
   void mark_ruptures(const Particles<T>& p, const PairList<typename Model::state_type>& pairs,
                      const ContactEvents<T>& events) {
-    marked_.assign(p.size(), 0);
+    ruptured_.start(p.size());
     for (const auto& e : events)
-      if (e.kind == EventKind::ruptured)
-        marked_[pairs.i[e.contact]] = marked_[pairs.j[e.contact]] = 1;
+      if (e.kind == EventKind::ruptured) {
+        ruptured_.add(pairs.i[e.contact]);
+        ruptured_.add(pairs.j[e.contact]);
+      }
   }
+  bool marked(Index m) const { return ruptured_.count[m] != 0; }
 
   template <class Model>
   void pair_ruptures_together(const Capillary& cap, const Particles<T>& p,
@@ -241,8 +302,10 @@ private:
       return;
     mark_ruptures<Model>(p, pairs, events);
     receivers<Model>(p, pairs);
-    // give[m]: what each receiving contact of m gets from m's ruptured bridges this step.
-    give_.assign(p.size(), T(0));
+    // give_[m]: what each receiving contact of m gets from m's ruptured bridges this step.
+    give_.resize(p.size());
+    for (Index m : ruptured_.list)
+      give_[m] = T(0);
     for (const auto& e : events) {
       if (e.kind != EventKind::ruptured)
         continue;
@@ -259,12 +322,13 @@ private:
       }
     }
     // Settle every receiving bridge once, in list order (so overflow reaches films in an order
-    // independent of storage).
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
+    // independent of storage): the receivers of all marked particles, sorted, each slot once.
+    settle_.assign(adjacent_.begin(), adjacent_.end());
+    std::sort(settle_.begin(), settle_.end());
+    settle_.erase(std::unique(settle_.begin(), settle_.end()), settle_.end());
+    for (std::size_t k : settle_) {
       const Index a = pairs.i[k], b = pairs.j[k];
-      if (!(marked_[a] | marked_[b]) || !receives<Model>(pairs.state[k]))
-        continue;
-      const T from_a = marked_[a] ? give_[a] : T(0), from_b = marked_[b] ? give_[b] : T(0);
+      const T from_a = marked(a) ? give_[a] : T(0), from_b = marked(b) ? give_[b] : T(0);
       if (!(from_a + from_b > T(0)))
         continue;
       auto& s = bridge<Model>(pairs.state[k]);
@@ -299,25 +363,21 @@ private:
         });
     if (!fillable)
       return;
-    new_.assign(p.size(), 0);
-    bool any = false;
+    formed_.start(p.size());
     for (const auto& e : pair_events)
       if (e.kind == EventKind::formed) {
-        ++new_[pairs.i[e.contact]];
-        ++new_[pairs.j[e.contact]];
-        any = true;
+        formed_.add(pairs.i[e.contact]);
+        formed_.add(pairs.j[e.contact]);
       }
     for (const auto& e : wall_events)
-      if (e.kind == EventKind::formed) {
-        wall_slot(walls, e.contact, [&](auto& list, std::size_t k) { ++new_[list.particle[k]]; });
-        any = true;
-      }
-    if (!any)
+      if (e.kind == EventKind::formed)
+        wall_slot(walls, e.contact,
+                  [&](auto& list, std::size_t k) { formed_.add(list.particle[k]); });
+    if (formed_.list.empty())
       return;
-    offer_.assign(p.size(), T(0));
-    for (std::size_t m = 0; m < p.size(); ++m)
-      if (new_[m])
-        offer_[m] = available(Index(m)) / T(new_[m]);
+    offer_.resize(p.size());
+    for (Index m : formed_.list)
+      offer_[m] = available(m) / T(formed_.count[m]);
     for (const auto& e : pair_events)
       if (e.kind == EventKind::formed)
         fill_pair(cap, p, bridge<Model>(pairs.state[e.contact]), pairs.i[e.contact],
@@ -390,8 +450,9 @@ private:
   template <class Model>
   void share_one(const Capillary& cap, const Particles<T>& p,
                  PairList<typename Model::state_type>& pairs, Index m, T half) {
+    const std::size_t begin = first_[m], end = begin + degree_[m];
     std::size_t n = 0;
-    for (std::size_t q = start_[m]; q < start_[m + 1]; ++q)
+    for (std::size_t q = begin; q < end; ++q)
       n += receives<Model>(pairs.state[adjacent_[q]]);
     if (n == 0) {
       film[m] += half;
@@ -400,7 +461,7 @@ private:
     const T direct = p_.to_film * half;
     film[m] += direct;
     const T each = (half - direct) / T(n);
-    for (std::size_t q = start_[m]; q < start_[m + 1]; ++q) {
+    for (std::size_t q = begin; q < end; ++q) {
       const std::size_t k = adjacent_[q];
       auto& s = bridge<Model>(pairs.state[k]);
       if (!receives<Model>(pairs.state[k]))
@@ -413,9 +474,14 @@ private:
   }
 
   Params p_;
-  std::vector<char> marked_;
-  std::vector<std::uint32_t> degree_, new_;
-  std::vector<std::size_t> start_, adjacent_;
+  struct RowsSource { // migrate()'s rows, for the one call in a step with a wet rupture
+    void* source = nullptr;
+    const PairIncidence& (*get)(void*) = nullptr;
+  };
+  RowsSource rows_;
+  PairIncidence own_;
+  Marks ruptured_, formed_; ///< ends of this step's ruptured and of its new bridges
+  std::vector<std::size_t> degree_, first_, adjacent_, settle_;
   std::vector<T> give_, offer_;
 };
 

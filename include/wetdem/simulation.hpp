@@ -250,11 +250,15 @@ private:
 
   void migrate_new(std::size_t pair_seen, std::size_t wall_seen) {
     if constexpr (!std::is_same_v<Liquid, NoLiquid>) {
+      auto rows = [this]() -> const PairIncidence& {
+        return neighbors_.incidence(particles_.size());
+      };
       if (pair_seen == 0 && wall_seen == 0) {
-        liquid_.migrate(model_, particles_, neighbors_.pairs(), walls_, pair_events_, wall_events_);
+        liquid_.migrate(model_, particles_, neighbors_.pairs(), rows, walls_, pair_events_,
+                        wall_events_);
       } else {
         ContactEvents<T> pe = pair_events_.since(pair_seen), we = wall_events_.since(wall_seen);
-        liquid_.migrate(model_, particles_, neighbors_.pairs(), walls_, pe, we);
+        liquid_.migrate(model_, particles_, neighbors_.pairs(), rows, walls_, pe, we);
       }
     } else {
       (void)pair_seen;
