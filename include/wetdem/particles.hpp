@@ -105,9 +105,8 @@ public:
   /// is off, every torque to 0. With Rotation::off the torques are left as they are: the library
   /// writes none in a scene without a tangential law (pair or wall), and the integrator with
   /// Rotation::off reads none; a torque your own code adds would stay, and turn nothing. Written on
-  /// the arrays as flat doubles with gravity's components in locals: through the vectors the
-  /// compiler must assume that each store may change gravity or the arrays' pointers, and the flat
-  /// loops vectorise (20 % faster than one loop over 3-vectors).
+  /// the arrays as flat doubles (weights()): through the vectors the compiler must assume that
+  /// each store may change gravity or the arrays' pointers.
   void reset_forces(const vec& gravity, int threads = 1, Rotation rotation = Rotation::on) {
     static_assert(sizeof(vec) == 3 * sizeof(T), "3-vectors stored as three scalars");
     const std::size_t n = size();
@@ -122,19 +121,11 @@ public:
     const T* const inv = inv_m.data();
     T* const force = f[0].data();
     T* const turn = rotation == Rotation::on ? torque[0].data() : nullptr;
-    [[maybe_unused]] const int nt = detail::usable_threads(threads);
-    WETDEM_PARALLEL_FOR(nt)
-    for (int t = 0; t < nt; ++t) {
-      const detail::Share mine = detail::share(n, t, nt);
-      for (std::size_t i = mine.begin; i < mine.end; ++i) {
-        const bool moves = inv[i] > T(0);
-        for (int d = 0; d < 3; ++d)
-          force[3 * i + d] = moves ? mass[i] * g[d] : T(0);
-      }
+    detail::for_shares(n, detail::usable_threads(threads), [&](std::size_t begin, std::size_t end) {
+      weights(force, mass, inv, g, begin, end);
       if (turn)
-        for (std::size_t k = 3 * mine.begin; k < 3 * mine.end; ++k)
-          turn[k] = T(0);
-    }
+        std::fill(turn + 3 * begin, turn + 3 * end, T(0));
+    });
   }
 
   /// Reorders storage: afterwards slot k holds what slot order[k] held. Ids move with particles.
@@ -153,6 +144,24 @@ public:
   }
 
 private:
+  /// Forces m g (0 on particles that do not move) of particles [begin, end), with the pointers
+  /// and gravity's components as locals: captured by a parallel region's body they are shared
+  /// variables, which every force store might change, and were read again for every particle
+  /// (12.4 us for 10,000 particles instead of 9.1 with the region skipped for one thread).
+  static void weights(T* force, const T* mass, const T* inv, const T g[3], std::size_t begin,
+                      std::size_t end) {
+    const T g0 = g[0], g1 = g[1], g2 = g[2];
+    for (std::size_t i = begin; i < end; ++i) {
+      const bool moves = inv[i] > T(0);
+      const T mi = mass[i];
+      const T f0 = moves ? mi * g0 : T(0), f1 = moves ? mi * g1 : T(0);
+      const T f2 = moves ? mi * g2 : T(0);
+      force[3 * i] = f0;
+      force[3 * i + 1] = f1;
+      force[3 * i + 2] = f2;
+    }
+  }
+
   template <class... Vs> static void apply(const std::vector<Index>& order, Vs&... vs) {
     (reorder(order, vs), ...);
   }

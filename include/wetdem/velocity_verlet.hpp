@@ -19,11 +19,11 @@ template <class T = double> struct VelocityVerlet {
     sweep<false>(p, h, T(0), threads, rotation);
   }
   static void drift(Particles<T>& p, T dt, int threads = 1) {
-    const std::size_t n = p.size();
-    [[maybe_unused]] const int nt = detail::usable_threads(threads);
-    WETDEM_PARALLEL_FOR(nt)
-    for (std::size_t k = 0; k < n; ++k)
-      p.x[k] += dt * p.v[k];
+    detail::for_shares(p.size(), detail::usable_threads(threads),
+                       [&](std::size_t begin, std::size_t end) {
+                         for (std::size_t k = begin; k < end; ++k)
+                           p.x[k] += dt * p.v[k];
+                       });
   }
   /// kick(dt/2) then drift(dt), fused into one pass over the particles (the same arithmetic per
   /// particle, so the same result, with one sweep through memory instead of two).
@@ -47,16 +47,16 @@ private:
   }
   template <bool Spin, bool Drift>
   static void pass(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads) {
-    const std::size_t n = p.size();
-    [[maybe_unused]] const int nt = detail::usable_threads(threads);
-    WETDEM_PARALLEL_FOR(nt)
-    for (std::size_t k = 0; k < n; ++k) {
-      p.v[k] += (h * p.inv_m[k]) * p.f[k];
-      if constexpr (Spin)
-        p.w[k] += (h * p.inv_I[k]) * p.torque[k];
-      if constexpr (Drift)
-        p.x[k] += dt * p.v[k];
-    }
+    detail::for_shares(p.size(), detail::usable_threads(threads),
+                       [&](std::size_t begin, std::size_t end) {
+                         for (std::size_t k = begin; k < end; ++k) {
+                           p.v[k] += (h * p.inv_m[k]) * p.f[k];
+                           if constexpr (Spin)
+                             p.w[k] += (h * p.inv_I[k]) * p.torque[k];
+                           if constexpr (Drift)
+                             p.x[k] += dt * p.v[k];
+                         }
+                       });
   }
 };
 

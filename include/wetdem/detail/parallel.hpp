@@ -13,16 +13,6 @@
 #include <omp.h>
 #endif
 
-/// Splits the loop that follows over `nt` threads in fixed contiguous shares (nothing without
-/// OpenMP, and nothing when nt is 1).
-#ifdef _OPENMP
-#define WETDEM_PRAGMA(x) _Pragma(#x)
-#define WETDEM_PARALLEL_FOR(nt)                                                                    \
-  WETDEM_PRAGMA(omp parallel for num_threads(nt) schedule(static) if (nt > 1))
-#else
-#define WETDEM_PARALLEL_FOR(nt)
-#endif
-
 namespace wetdem::detail {
 
 /// Threads a parallel region uses for a request: at least 1; always 1 without OpenMP.
@@ -65,6 +55,24 @@ struct Share {
 };
 inline Share share(std::size_t n, int t, int threads) {
   return {n * std::size_t(t) / std::size_t(threads), n * std::size_t(t + 1) / std::size_t(threads)};
+}
+
+/// f(begin, end) for each of nt contiguous shares of [0, n), on nt threads (OpenMP); on the
+/// calling thread, without a parallel region, when nt is 1: a region costs about 1.4 us with
+/// libgomp even when its if clause keeps it to one thread, and a step has several (a third of
+/// a two-sphere scene's step). Only for loops whose result does not depend on the split.
+template <class F> void for_shares(std::size_t n, int nt, const F& f) {
+  if (nt <= 1) {
+    f(std::size_t(0), n);
+    return;
+  }
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nt) schedule(static)
+#endif
+  for (int t = 0; t < nt; ++t) {
+    const Share mine = share(n, t, nt);
+    f(mine.begin, mine.end);
+  }
 }
 
 /// Seconds on a steady clock (for timing threads' shares).
