@@ -221,9 +221,14 @@ TEST_CASE("migration given each particle's pairs: the same rules, steps apart, s
   PairIncidence stale;
   stale.build(c.pairs, c.p.size());
   c.rupture(c.bond(2, 4, 5 * nl)); // a wet rupture: the step needs the rows
+  const std::vector<double> films = c.liquid.film;
   CHECK_THROWS_WITH(
       c.liquid.migrate(c.model, c.p, c.pairs, stale, c.walls, c.pair_events, c.wall_events),
-      Has("incidence.entry.size()"));
+      Has("'rows.entry.size()' = 12") && Has("= 14"));
+  CHECK(c.liquid.film == films); // refused before anything moved
+  c.migrate_with_rows();         // the 5 nl of 2-4 back in films 2 and 4 (no other wet bridge)
+  CHECK(c.total() == Approx(before + 5 * nl).epsilon(1e-15));
+  CHECK(c.liquid.film[4] == Approx(films[4] + 2.5 * nl).epsilon(1e-14));
 }
 
 TEST_CASE("two spheres: bridge from films, force, rupture at S_c, liquid back in the films",

@@ -22,6 +22,7 @@
 /// that, in the (deterministic) order of the contact list.
 
 #include <algorithm>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -120,22 +121,19 @@ public:
     migrate(model, p, pairs, build, walls, pair_events, wall_events);
   }
   /// The same with the pairs of each particle given: `rows` is a PairIncidence built from
-  /// `pairs` as they are now, or a callable returning one, called only in a step that needs it
-  /// (Simulation passes [&] { return neighbors.incidence(p.size()); }: NeighborList keeps one
-  /// per list). The work is then in proportion to the events and the pairs of the particles they
-  /// touch, not to the scene.
+  /// `pairs` as they are now, or a callable returning a reference to one, called only when the
+  /// events hold a rupture (of a wet bridge, with RuleOrder::simultaneous). Simulation passes
+  /// [&] { return neighbors.incidence(p.size()); }: NeighborList keeps one per list. The work
+  /// is then in proportion to the events and the pairs of the particles they touch, not to the
+  /// scene. Rows whose sizes do not fit the list and particles are refused before anything moves.
   template <class Model, class WallSet, class Rows>
   void migrate(const Model& model, const Particles<T>& p,
                PairList<typename Model::state_type>& pairs, Rows&& rows, WallSet& walls,
                const ContactEvents<T>& pair_events, const ContactEvents<T>& wall_events) {
-    using R = std::remove_reference_t<Rows>;
-    if constexpr (std::is_invocable_r_v<const PairIncidence&, R&>) {
-      rows_ = {&rows, [](void* f) -> const PairIncidence& { return (*static_cast<R*>(f))(); }};
-    } else {
-      static_assert(std::is_same_v<std::decay_t<Rows>, PairIncidence>,
-                    "rows: a PairIncidence or a callable returning const PairIncidence&");
-      rows_ = {const_cast<PairIncidence*>(&rows),
-               [](void* r) -> const PairIncidence& { return *static_cast<PairIncidence*>(r); }};
+    rows_ = nullptr;
+    if (needs_rows(pair_events)) {
+      rows_ = &incidence_of(rows);
+      check_rows(*rows_, pairs.size(), p.size());
     }
     apply<Model>(model, p, pairs, walls, pair_events, wall_events);
   }
@@ -215,8 +213,9 @@ private:
       list.clear();
     }
     void add(Index m) {
-      if (count[m]++ == 0)
+      if (count[m] == 0)
         list.push_back(m);
+      ++count[m];
     }
   };
 
@@ -253,20 +252,46 @@ private:
     return Capillary::bonded(b) && (p_.share == RuptureShare::all_contacts || b.volume > T(0));
   }
 
-  /// The pairs of each particle, from migrate()'s rows, checked against the list.
-  template <class S> const PairIncidence& rows(const PairList<S>& pairs, std::size_t n) {
-    const PairIncidence& inc = rows_.get(rows_.source);
-    if (inc.start.size() != n + 1 || inc.entry.size() != 2 * pairs.size())
-      detail::invalid("incidence.entry.size()", inc.entry.size(),
-                      "twice the pair count, built for the current list and particle count");
-    return inc;
+  /// Whether the step's events need the pairs of each particle (receivers()).
+  bool needs_rows(const ContactEvents<T>& events) const {
+    return std::any_of(events.begin(), events.end(), [&](const auto& e) {
+      return e.kind == EventKind::ruptured &&
+             (p_.order == RuleOrder::sequential || e.volume > T(0));
+    });
+  }
+  template <class Rows> static const PairIncidence& incidence_of(Rows& rows) {
+    if constexpr (std::is_invocable_v<Rows&>) {
+      using Result = std::invoke_result_t<Rows&>;
+      static_assert(std::is_lvalue_reference_v<Result> &&
+                        std::is_same_v<std::decay_t<Result>, PairIncidence>,
+                    "rows: a callable must return a reference to a PairIncidence it keeps");
+      return rows();
+    } else {
+      static_assert(std::is_same_v<std::decay_t<Rows>, PairIncidence>,
+                    "rows: a PairIncidence or a callable returning a reference to one");
+      return rows;
+    }
+  }
+  static void check_rows(const PairIncidence& rows, std::size_t pairs, std::size_t particles) {
+    if (rows.start.size() != particles + 1)
+      detail::invalid("rows.start.size()", rows.start.size(),
+                      ("the particle count + 1 = " + std::to_string(particles + 1) +
+                       " (rows built for the current particles)")
+                          .c_str());
+    if (rows.entry.size() != 2 * pairs)
+      detail::invalid("rows.entry.size()", rows.entry.size(),
+                      ("twice the pair count = " + std::to_string(2 * pairs) +
+                       " (rows built for the current list)")
+                          .c_str());
   }
 
   /// Receiving contacts of every particle that lost a bridge this step (ruptured_.list), each
   /// particle's in list order: adjacent_[first_[m]] .. adjacent_[first_[m] + degree_[m] - 1].
   template <class Model>
   void receivers(const Particles<T>& p, const PairList<typename Model::state_type>& pairs) {
-    const PairIncidence& inc = rows(pairs, p.size());
+    if (ruptured_.list.empty())
+      return;
+    const PairIncidence& inc = *rows_; // set by migrate() for every step with a rupture
     degree_.resize(p.size());
     first_.resize(p.size());
     adjacent_.clear();
@@ -350,8 +375,8 @@ private:
                            PairList<typename Model::state_type>& pairs, WallSet& walls,
                            const ContactEvents<T>& pair_events,
                            const ContactEvents<T>& wall_events) {
-    // New bridges between empty films stay dry: a step without a fillable one skips the O(N)
-    // set-up below (in a sheared bed most films soon are empty).
+    // New bridges between empty films stay dry: a step without a fillable one moves nothing
+    // (in a sheared bed most films soon are empty).
     bool fillable = false;
     for (const auto& e : pair_events)
       fillable |= e.kind == EventKind::formed &&
@@ -474,11 +499,7 @@ private:
   }
 
   Params p_;
-  struct RowsSource { // migrate()'s rows, for the one call in a step with a wet rupture
-    void* source = nullptr;
-    const PairIncidence& (*get)(void*) = nullptr;
-  };
-  RowsSource rows_;
+  const PairIncidence* rows_ = nullptr; ///< migrate()'s rows, during a call that needs them
   PairIncidence own_;
   Marks ruptured_, formed_; ///< ends of this step's ruptured and of its new bridges
   std::vector<std::size_t> degree_, first_, adjacent_, settle_;

@@ -178,7 +178,8 @@ public:
   /// Particles in the traversal order of the last rebuild (cell by cell, by id in a cell).
   const std::vector<Index>& order() const { return order_; }
   std::size_t rebuilds() const { return rebuilds_; }
-  /// The pairs of each particle (for the threaded kernel's split), built on first use after
+  /// The pairs of each particle (for the threaded kernel's split, and for liquid migration's
+  /// receiving bridges: LiquidMigration::migrate's rows), built on first use after
   /// the list changed. Call it again after editing the list's indices by hand: it is rebuilt
   /// whenever the list size or the particle count changed, or after rebuild, assign, restore
   /// and permute.

@@ -19,11 +19,10 @@ template <class T = double> struct VelocityVerlet {
     sweep<false>(p, h, T(0), threads, rotation);
   }
   static void drift(Particles<T>& p, T dt, int threads = 1) {
+    Vec3<T>* const x = p.x.data();
+    const Vec3<T>* const v = p.v.data();
     detail::for_shares(p.size(), detail::usable_threads(threads),
-                       [&](std::size_t begin, std::size_t end) {
-                         for (std::size_t k = begin; k < end; ++k)
-                           p.x[k] += dt * p.v[k];
-                       });
+                       [&](std::size_t begin, std::size_t end) { move(x, v, dt, begin, end); });
   }
   /// kick(dt/2) then drift(dt), fused into one pass over the particles (the same arithmetic per
   /// particle, so the same result, with one sweep through memory instead of two).
@@ -47,16 +46,33 @@ private:
   }
   template <bool Spin, bool Drift>
   static void pass(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads) {
+    using V = Vec3<T>;
+    V *const x = p.x.data(), *const v = p.v.data(), *const w = p.w.data();
+    const V *const f = p.f.data(), *const torque = p.torque.data();
+    const T *const inv_m = p.inv_m.data(), *const inv_I = p.inv_I.data();
     detail::for_shares(p.size(), detail::usable_threads(threads),
                        [&](std::size_t begin, std::size_t end) {
-                         for (std::size_t k = begin; k < end; ++k) {
-                           p.v[k] += (h * p.inv_m[k]) * p.f[k];
-                           if constexpr (Spin)
-                             p.w[k] += (h * p.inv_I[k]) * p.torque[k];
-                           if constexpr (Drift)
-                             p.x[k] += dt * p.v[k];
-                         }
+                         range<Spin, Drift>(x, v, w, f, torque, inv_m, inv_I, h, dt, begin, end);
                        });
+  }
+  /// One pass over particles [begin, end), on the arrays as locals: through the store (variables
+  /// shared with a parallel region) the compiler must assume that every store might move them,
+  /// and the step's passes with the force reset took 76 us for 10,000 spheres instead of 65.
+  template <bool Spin, bool Drift>
+  static void range(Vec3<T>* x, Vec3<T>* v, Vec3<T>* w, const Vec3<T>* f, const Vec3<T>* torque,
+                    const T* inv_m, const T* inv_I, T h, [[maybe_unused]] T dt, std::size_t begin,
+                    std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      v[k] += (h * inv_m[k]) * f[k];
+      if constexpr (Spin)
+        w[k] += (h * inv_I[k]) * torque[k];
+      if constexpr (Drift)
+        x[k] += dt * v[k];
+    }
+  }
+  static void move(Vec3<T>* x, const Vec3<T>* v, T dt, std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k)
+      x[k] += dt * v[k];
   }
 };
 

@@ -57,7 +57,8 @@ inline Share share(std::size_t n, int t, int threads) {
   return {n * std::size_t(t) / std::size_t(threads), n * std::size_t(t + 1) / std::size_t(threads)};
 }
 
-/// f(begin, end) for each of nt contiguous shares of [0, n), on nt threads (OpenMP); on the
+/// f(begin, end) for each of nt contiguous shares of [0, n), in a team of nt threads (OpenMP;
+/// a smaller team, in a nested region say, takes several shares per thread); on the
 /// calling thread, without a parallel region, when nt is 1: a region costs about 1.4 us with
 /// libgomp even when its if clause keeps it to one thread, and a step has several (a third of
 /// a two-sphere scene's step). Only for loops whose result does not depend on the split.
