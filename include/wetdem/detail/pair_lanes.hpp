@@ -13,6 +13,7 @@
 /// when the processor reports AVX; elsewhere (other compilers, other processors, or with
 /// WETDEM_NO_LANES defined) the scalar kernel runs.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
@@ -72,18 +73,44 @@ struct LaneStore {
     return Record{{a[0], a[1], a[2], last}};
   }
   /// Copies particles [begin, end): position and radius, velocity, the force so far, and with
-  /// spin the angular velocity and the torque so far.
-  void pack(const Particles<double>& p, std::size_t begin, std::size_t end) {
-    for (std::size_t a = begin; a < end; ++a) {
+  /// spin the angular velocity and the torque so far. One four-double load per 3-vector (its
+  /// fourth double, the next particle's first, is replaced) for all but the store's last
+  /// particle, so one store per record instead of three (dry kernel 1.4-3.3 % faster).
+  WETDEM_AVX void pack(const Particles<double>& p, std::size_t begin, std::size_t end) {
+    if (begin >= end)
+      return;
+    const std::size_t wide_end = std::max(begin, std::min(end, p.size() - 1));
+    const double* const x = flat(p.x);
+    const double* const radius = p.r.data();
+    for (std::size_t a = begin; a < wide_end; ++a)
+      _mm256_store_pd(xr[a].a, _mm256_blend_pd(_mm256_loadu_pd(x + 3 * a),
+                                               _mm256_broadcast_sd(radius + a), 0x8));
+    copy_vectors(v.data(), p.v, begin, wide_end);
+    copy_vectors(f.data(), p.f, begin, wide_end);
+    if (spin) {
+      copy_vectors(w.data(), p.w, begin, wide_end);
+      copy_vectors(t.data(), p.torque, begin, wide_end);
+    }
+    for (std::size_t a = wide_end; a < end; ++a) {
       xr[a] = record(p.x[a], p.r[a]);
       v[a] = record(p.v[a], 0.0);
       f[a] = record(p.f[a], 0.0);
-    }
-    if (spin)
-      for (std::size_t a = begin; a < end; ++a) {
+      if (spin) {
         w[a] = record(p.w[a], 0.0);
         t[a] = record(p.torque[a], 0.0);
       }
+    }
+  }
+  static const double* flat(const std::vector<Vec3<double>>& a) {
+    return reinterpret_cast<const double*>(a.data());
+  }
+  /// Records [begin, end) of `out` from the 3-vectors `in`, fourth double 0; end < in.size().
+  WETDEM_AVX static void copy_vectors(Record* out, const std::vector<Vec3<double>>& in,
+                                      std::size_t begin, std::size_t end) {
+    const double* const from = flat(in);
+    const __m256d zero = _mm256_setzero_pd();
+    for (std::size_t a = begin; a < end; ++a)
+      _mm256_store_pd(out[a].a, _mm256_blend_pd(_mm256_loadu_pd(from + 3 * a), zero, 0x8));
   }
   void unpack(Particles<double>& p, std::size_t a) const {
     p.f[a] = Vec3<double>(f[a].a[0], f[a].a[1], f[a].a[2]);
