@@ -321,9 +321,7 @@ private:
                               PairList<typename Model::state_type>& pairs,
                               const ContactEvents<T>& events) {
     // Ruptures of empty bridges move nothing; a step without a wet rupture skips all the work.
-    if (std::none_of(events.begin(), events.end(), [](const auto& e) {
-          return e.kind == EventKind::ruptured && e.volume > T(0);
-        }))
+    if (!needs_rows(events))
       return;
     mark_ruptures<Model>(p, pairs, events);
     receivers<Model>(p, pairs);
