@@ -130,12 +130,12 @@ public:
   void migrate(const Model& model, const Particles<T>& p,
                PairList<typename Model::state_type>& pairs, Rows&& rows, WallSet& walls,
                const ContactEvents<T>& pair_events, const ContactEvents<T>& wall_events) {
-    rows_ = nullptr;
+    const PairIncidence* inc = nullptr;
     if (needs_rows(pair_events)) {
-      rows_ = &incidence_of(rows);
-      check_rows(*rows_, pairs.size(), p.size());
+      inc = &incidence_of(rows);
+      check_rows(*inc, pairs.size(), p.size());
     }
-    apply<Model>(model, p, pairs, walls, pair_events, wall_events);
+    apply<Model>(model, p, pairs, inc, walls, pair_events, wall_events);
   }
 
   /// Liquid in films, particle bridges and wall bridges.
@@ -184,17 +184,17 @@ public:
 private:
   template <class Model, class WallSet>
   void apply(const Model& model, const Particles<T>& p, PairList<typename Model::state_type>& pairs,
-             WallSet& walls, const ContactEvents<T>& pair_events,
+             const PairIncidence* rows, WallSet& walls, const ContactEvents<T>& pair_events,
              const ContactEvents<T>& wall_events) {
     static_assert(Model::can_bond, "LiquidMigration needs a bridge law (WillettCapillary)");
     resize(p.size());
     const Capillary& cap = model.template get<Capillary>();
     wall_ruptures<Model>(walls, wall_events);
     if (p_.order == RuleOrder::simultaneous) {
-      pair_ruptures_together<Model>(cap, p, pairs, pair_events);
+      pair_ruptures_together<Model>(cap, p, pairs, rows, pair_events);
       formations_together<Model>(cap, p, pairs, walls, pair_events, wall_events);
     } else {
-      sequential<Model>(cap, p, pairs, walls, pair_events, wall_events);
+      sequential<Model>(cap, p, pairs, rows, walls, pair_events, wall_events);
     }
   }
 
@@ -287,11 +287,13 @@ private:
 
   /// Receiving contacts of every particle that lost a bridge this step (ruptured_.list), each
   /// particle's in list order: adjacent_[first_[m]] .. adjacent_[first_[m] + degree_[m] - 1].
+  /// `rows`: the list's incidence, which migrate() fetched for every step with a rupture.
   template <class Model>
-  void receivers(const Particles<T>& p, const PairList<typename Model::state_type>& pairs) {
+  void receivers(const Particles<T>& p, const PairList<typename Model::state_type>& pairs,
+                 const PairIncidence* rows) {
     if (ruptured_.list.empty())
       return;
-    const PairIncidence& inc = *rows_; // set by migrate() for every step with a rupture
+    const PairIncidence& inc = *rows;
     degree_.resize(p.size());
     first_.resize(p.size());
     adjacent_.clear();
@@ -319,12 +321,12 @@ private:
   template <class Model>
   void pair_ruptures_together(const Capillary& cap, const Particles<T>& p,
                               PairList<typename Model::state_type>& pairs,
-                              const ContactEvents<T>& events) {
+                              const PairIncidence* rows, const ContactEvents<T>& events) {
     // Ruptures of empty bridges move nothing; a step without a wet rupture skips all the work.
     if (!needs_rows(events))
       return;
     mark_ruptures<Model>(p, pairs, events);
-    receivers<Model>(p, pairs);
+    receivers<Model>(p, pairs, rows);
     // give_[m]: what each receiving contact of m gets from m's ruptured bridges this step.
     give_.resize(p.size());
     for (Index m : ruptured_.list)
@@ -449,10 +451,11 @@ private:
   /// The authors' rule: events one by one in contact-list order (walls after pairs).
   template <class Model, class WallSet>
   void sequential(const Capillary& cap, const Particles<T>& p,
-                  PairList<typename Model::state_type>& pairs, WallSet& walls,
-                  const ContactEvents<T>& pair_events, const ContactEvents<T>& wall_events) {
+                  PairList<typename Model::state_type>& pairs, const PairIncidence* rows,
+                  WallSet& walls, const ContactEvents<T>& pair_events,
+                  const ContactEvents<T>& wall_events) {
     mark_ruptures<Model>(p, pairs, pair_events);
-    receivers<Model>(p, pairs);
+    receivers<Model>(p, pairs, rows);
     for (const auto& e : pair_events) {
       const Index a = pairs.i[e.contact], b = pairs.j[e.contact];
       if (e.kind == EventKind::formed) {
@@ -497,7 +500,6 @@ private:
   }
 
   Params p_;
-  const PairIncidence* rows_ = nullptr; ///< migrate()'s rows, during a call that needs them
   PairIncidence own_;
   Marks ruptured_, formed_; ///< ends of this step's ruptured and of its new bridges
   std::vector<std::size_t> degree_, first_, adjacent_, settle_;

@@ -10,6 +10,7 @@
 /// whatever the storage order of the particles.
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <limits>
 #include <type_traits>
@@ -214,21 +215,15 @@ public:
     if (limit <= T(0))
       return true;
     const T limit2 = limit * limit;
-    const std::size_t n = p.size();
-    const int nt = detail::usable_threads(threads);
-    if (nt == 1) {
-      for (std::size_t k = 0; k < n; ++k)
-        if ((p.x[k] - reference_[k]).squaredNorm() > limit2)
-          return true;
-      return false;
-    }
-    bool moved = false;
-#ifdef _OPENMP
-#pragma omp parallel for num_threads(nt) schedule(static) reduction(|| : moved)
-#endif
-    for (std::size_t k = 0; k < n; ++k)
-      moved = moved || (p.x[k] - reference_[k]).squaredNorm() > limit2;
-    return moved;
+    const Vec3<T>* const x = p.x.data();
+    const Vec3<T>* const ref = reference_.data();
+    std::atomic<bool> moved{false};
+    detail::for_shares(p.size(), detail::usable_threads(threads),
+                       [&](std::size_t begin, std::size_t end) {
+                         if (moved_beyond(x, ref, begin, end, limit2))
+                           moved.store(true, std::memory_order_relaxed);
+                       });
+    return moved.load(std::memory_order_relaxed);
   }
 
   /// Wraps periodic positions, bins particles and rebuilds the list, carrying history over. The
@@ -265,9 +260,7 @@ public:
 
   /// How each particle turned in the last wrap of a rotating domain (-1, 0, +1 per particle;
   /// empty when none did). Walls use it to turn their contact history too.
-  const std::vector<std::int8_t>& turned() const {
-    return last_turned_;
-  }
+  const std::vector<std::int8_t>& turned() const { return last_turned_; }
 
   /// Follows a storage permutation of the particles (slot k now holds old slot order[k]): the
   /// pairs' indices, the positions of the last rebuild, the traversal order and the last wrap's
@@ -333,6 +326,16 @@ private:
     old_.clear();
     last_turned_ = turned_;
     order_touching_first(p, dom);
+  }
+
+  /// Whether a particle of [begin, end) is farther than sqrt(limit2) from its position at the
+  /// last rebuild.
+  static bool moved_beyond(const Vec3<T>* x, const Vec3<T>* ref, std::size_t begin, std::size_t end,
+                           T limit2) {
+    for (std::size_t k = begin; k < end; ++k)
+      if ((x[k] - ref[k]).squaredNorm() > limit2)
+        return true;
+    return false;
   }
 
   /// Within each run of touch_chunk consecutive slots, the pairs that touch (or that a law holds
