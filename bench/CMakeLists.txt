@@ -38,3 +38,15 @@ add_executable(wetdem_compare_bed compare/compare_bed.cpp)
 target_link_libraries(wetdem_compare_bed PRIVATE wetdem::wetdem wetdem_warnings)
 target_compile_options(wetdem_compare_bed PRIVATE
   $<$<AND:$<CXX_COMPILER_ID:GNU,Clang,AppleClang>,$<NOT:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>>>:-O2>)
+
+# The A/B harness of scripts/ab (two wetdem trees in one process), here with this tree on both
+# sides, so that every build checks that it still compiles; scripts/ab builds it against two.
+foreach(side a b)
+  add_library(wetdem_ab_${side} OBJECT ab/side.cpp)
+  target_link_libraries(wetdem_ab_${side} PRIVATE wetdem::wetdem wetdem_warnings)
+  target_include_directories(wetdem_ab_${side} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(wetdem_ab_${side} PRIVATE wetdem=wetdem_${side}
+                             wetdem_bench=wetdem_bench_${side} AB_SUFFIX=_${side})
+endforeach()
+add_executable(wetdem_ab ab/ab.cpp $<TARGET_OBJECTS:wetdem_ab_a> $<TARGET_OBJECTS:wetdem_ab_b>)
+target_link_libraries(wetdem_ab PRIVATE wetdem::wetdem wetdem_warnings)
