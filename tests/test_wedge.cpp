@@ -129,6 +129,55 @@ TEST_CASE("a wedge finds pairs across its seam through the rotated image", "[wed
   CHECK_THROWS_AS(Wedge<>(7.0), std::invalid_argument);
 }
 
+TEST_CASE("a wedge's pairs across the seam close each run of 512 slots", "[wedge]") {
+  // A block of pair slots holding a pair seen across the seam runs on the one-pair path; the list
+  // puts those pairs at the end of each run of 512 slots, touching ones first (model.md, Sec.
+  // 11), so that they fill few blocks. A cloud in a 30 deg wedge, with pairs of both kinds.
+  using Dry = ContactModel<LinearViscoelastic<>>;
+  const double angle = pi<double> / 6, R1 = 0.02, R2 = 0.05, H = 0.01;
+  const Wedge<> wedge(angle);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  Particles<> p;
+  for (int k = 0; k < 2000; ++k) {
+    const double R = std::sqrt(R1 * R1 + u(rng) * (R2 * R2 - R1 * R1)), phi = u(rng) * angle;
+    p.add({R * std::cos(phi), R * std::sin(phi), u(rng) * H}, r * (0.8 + 0.4 * u(rng)), 2000);
+  }
+  NeighborList<Dry, Wedge<>> list(0.5e-3);
+  list.rebuild(p, wedge);
+  const auto& l = list.pairs();
+  constexpr std::size_t run = 512, block = 8;
+  std::size_t across = 0, misplaced = 0, blocks_across = 0, touching_across = 0;
+  for (std::size_t c = 0; c < l.size(); c += run) {
+    bool seen_across = false, seen_across_apart = false;
+    for (std::size_t k = c; k < std::min(l.size(), c + run); ++k) {
+      const bool seam = l.image[k] != Wedge<>::identity;
+      const double act = p.r[l.i[k]] + p.r[l.j[k]];
+      const bool touching =
+          (wedge.image_position(l.image[k], p.x[l.j[k]]) - p.x[l.i[k]]).squaredNorm() < act * act;
+      misplaced += (!seam && seen_across) || (seam && touching && seen_across_apart);
+      seen_across |= seam;
+      seen_across_apart |= seam && !touching;
+      across += seam;
+      touching_across += seam && touching;
+    }
+  }
+  for (std::size_t b = 0; b < l.size(); b += block) {
+    bool any = false;
+    for (std::size_t k = b; k < std::min(l.size(), b + block); ++k)
+      any |= l.image[k] != Wedge<>::identity;
+    blocks_across += any;
+  }
+  INFO("pairs " << l.size() << ", across the seam " << across << " in " << blocks_across
+                << " blocks of eight");
+  REQUIRE(touching_across > 20);
+  REQUIRE(across - touching_across > 20);
+  CHECK(misplaced == 0);
+  // Each run's pairs across the seam are contiguous: at most one block more than they fill.
+  const std::size_t runs = (l.size() + run - 1) / run;
+  CHECK(blocks_across <= across / block + 2 * runs);
+}
+
 TEST_CASE("a wedge too narrow for the interaction range is rejected clearly", "[wedge]") {
   // At 15 mm from the axis a 10 degree wedge is 2.6 mm wide, less than two interaction cutoffs:
   // a particle there could meet its own image.

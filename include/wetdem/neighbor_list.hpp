@@ -342,24 +342,41 @@ private:
   /// across a gap) move ahead of the others, each group in its own order. The pair kernels take
   /// four slots at a time, and a block of four where none touches costs next to nothing, so most
   /// of the pairs that only the skin brought in then cost nothing; the runs are short enough to
-  /// keep the cell order's locality. Depends only on positions, radii, history and the list's own
-  /// order, never on storage order or thread count.
+  /// keep the cell order's locality. In a rotating domain the pairs seen across the seam go to
+  /// the end of each run of seam_run slots (touching first again): a block holding one of them
+  /// runs on the one-pair path, and spread through the list they sent a tenth of the
+  /// split-bottom wedge's eight-pair blocks there. Depends only on positions, radii, history,
+  /// images and the list's own order, never on storage order or thread count.
   void order_touching_first(const Particles<T>& p, const Domain& dom) {
     const std::size_t n = list_.size();
-    touching_.resize(n);
+    group_.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const Vec3<T> d = dom.image_position(list_.image[k], p.x[list_.j[k]]) - p.x[list_.i[k]];
       const T act = p.r[list_.i[k]] + p.r[list_.j[k]] + reach_;
-      touching_[k] = d.squaredNorm() < act * act || Model::bonded(list_.state[k]);
+      const bool touching = d.squaredNorm() < act * act || Model::bonded(list_.state[k]);
+      bool seam = false;
+      if constexpr (detail::rotating_domain<Domain>::value)
+        seam = list_.image[k] != Domain::identity;
+      group_[k] = std::uint8_t(2 * int(seam) + int(!touching));
     }
     old_.swap(list_);
     list_.clear();
-    for (std::size_t c = 0; c < n; c += touch_chunk) {
-      const std::size_t end = std::min(n, c + touch_chunk);
-      for (int pass = 0; pass < 2; ++pass)
-        for (std::size_t k = c; k < end; ++k)
-          if (bool(touching_[k]) == (pass == 0))
-            list_.push(old_.i[k], old_.j[k], old_.image[k], old_.state[k]);
+    auto take = [&](std::size_t from, std::size_t to, int g) {
+      for (std::size_t k = from; k < to; ++k)
+        if (group_[k] == g)
+          list_.push(old_.i[k], old_.j[k], old_.image[k], old_.state[k]);
+    };
+    for (std::size_t r = 0; r < n; r += seam_run) {
+      const std::size_t run_end = std::min(n, r + seam_run);
+      for (std::size_t c = r; c < run_end; c += touch_chunk) {
+        const std::size_t end = std::min(run_end, c + touch_chunk);
+        take(c, end, 0);
+        take(c, end, 1);
+      }
+      if constexpr (detail::rotating_domain<Domain>::value) {
+        take(r, run_end, 2);
+        take(r, run_end, 3);
+      }
     }
     old_.clear();
   }
@@ -604,6 +621,8 @@ private:
   static constexpr std::size_t none_ = std::numeric_limits<std::size_t>::max();
   std::vector<std::size_t> source_;
   static constexpr std::size_t touch_chunk = 64;
+  /// Runs (of touch_chunk runs) at whose end a rotating domain's seam pairs go.
+  static constexpr std::size_t seam_run = 8 * touch_chunk;
   T skin_, reach_;
   std::vector<Index> order_;
   std::vector<std::int8_t> turned_, last_turned_;
@@ -612,7 +631,7 @@ private:
   std::vector<Index> ext_src_;
   std::vector<ImageCode> ext_code_;
   list_type list_, old_;
-  std::vector<std::uint8_t> touching_;
+  std::vector<std::uint8_t> group_; ///< order_touching_first: each pair's group
   detail::CellGrid<T> grid_;
   std::vector<PairCandidate> candidates_;
   std::vector<std::vector<PairCandidate>> parts_; // per-thread candidates of a threaded search
