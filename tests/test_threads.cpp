@@ -217,6 +217,30 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
   CHECK_THROWS_AS(inc.split({n}), std::invalid_argument);                  // no share
 }
 
+TEST_CASE("threads meet across the smallest face of a shallow bed", "[threads]") {
+  // Cell order runs slowest along the direction the particles reach furthest, so that two
+  // threads' shares of the list are slabs across the bed's length and meet on its smallest face.
+  // A loose random bed 60 x 6 x 12 mm (open box): cut across x, only particles within a pair's
+  // reach (under 2.2 mm) of the cut can have pairs in both shares, at most 7 % of them (2 % do);
+  // cut across z, the last direction of the cell numbering before, 13 % did.
+  using Dry = ContactModel<LinearViscoelastic<>>;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Particles<> p;
+  for (int k = 0; k < 4000; ++k)
+    p.add({0.06 * u(rng), 0.006 * u(rng), 0.012 * u(rng)}, 0.5e-3 * (1.0 + u(rng)), 2000.0);
+  const Box<> box(Vec3<double>::Zero(), Vec3<double>(0.06, 0.006, 0.012), false, false);
+  NeighborList<Dry> list(0.2e-3);
+  list.rebuild(p, box);
+  const PairIncidence& inc = list.incidence(p.size());
+  inc.split(detail::ShareBalance().bounds(list.pairs().size(), 2));
+  const auto& mark = inc.straddling();
+  const double shared = double(std::count(mark.begin(), mark.end(), 1)) / double(p.size());
+  INFO("fraction of particles with pairs in both shares: " << shared);
+  CHECK(shared > 0.005);
+  CHECK(shared < 0.07);
+}
+
 TEST_CASE("a team smaller than the threads asked for still evaluates every share", "[threads]") {
   // Inside another parallel region (nesting off) the kernel's and the rebuild's regions get one
   // thread for three shares: that thread must take them all (the kernel's each with its own copy

@@ -507,6 +507,8 @@ private:
 
   /// Calls fn(cell, neighbour cell, image code) for a cell and its forward half-stencil, wrapping
   /// periodic directions of the grid (the code says which periodic copy the neighbour is).
+  /// (cx, cy, cz) are the cell's coordinates along the grid's axes, fastest first
+  /// (CellGrid::axis gives their directions).
   template <class F> void for_stencil(int cx, int cy, int cz, F&& fn) const {
     const auto& dims = grid_.dims();
     const std::size_t c = cx + std::size_t(dims[0]) * (cy + std::size_t(dims[1]) * cz);
@@ -515,14 +517,16 @@ private:
         for (int dx = -1; dx <= 1; ++dx) {
           if (dz == 0 && (dy < 0 || (dy == 0 && dx < 0)))
             continue;
-          int k[3] = {cx + dx, cy + dy, cz + dz}, s[2] = {0, 0};
+          // k: grid axes; s: the periodic shift along each direction (x, y, z).
+          int k[3] = {cx + dx, cy + dy, cz + dz}, s[3] = {0, 0, 0};
           bool outside = false;
-          for (int d = 0; d < 3; ++d) {
-            if (k[d] >= 0 && k[d] < dims[d])
+          for (int g = 0; g < 3; ++g) {
+            if (k[g] >= 0 && k[g] < dims[g])
               continue;
-            if (d < 2 && grid_.periodic(d)) {
-              s[d] = k[d] < 0 ? -1 : 1;
-              k[d] -= s[d] * dims[d];
+            if (grid_.periodic(g)) {
+              const int shift = k[g] < 0 ? -1 : 1;
+              s[grid_.axis(g)] = shift;
+              k[g] -= shift * dims[g];
             } else {
               outside = true;
             }
