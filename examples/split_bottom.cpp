@@ -212,8 +212,9 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
       ->group(an)
       ->capture_default_str();
   app.add_option("--sort-every", c.sort_every,
-                 "sort particle storage into cell order every N-th list rebuild (0: never, "
-                 "the default; faster for large cells); results do not depend on it")
+                 "sort particle storage into cell order every N-th list rebuild (0: never); "
+                 "keeps memory in the order threads and caches use it; results do not depend "
+                 "on it")
       ->check(CLI::NonNegativeNumber)
       ->group(run)
       ->capture_default_str();

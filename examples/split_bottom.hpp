@@ -52,8 +52,10 @@ struct Config {
   bool resume = false; // continue from checkpoint.ckpt in the output folder
   std::string output = "split_bottom_output";
   unsigned seed = 1;
-  int threads = 1;    // OpenMP threads; results are bitwise the same for any count
-  int sort_every = 0; // storage sorted into cell order every n-th list rebuild (0: never)
+  int threads = 1; // OpenMP threads; results are bitwise the same for any count
+  // Storage sorted into cell order every n-th list rebuild (0: never): with two threads the
+  // threads' particles then lie apart in memory as their shares of the list do.
+  int sort_every = 10;
   // Analysis (Sec. III): snapshots every analysis_interval during shear, averaged in windows of
   // analysis_window; Gaussian width and grid spacing in mean radii; the band's alpha.
   bool analysis = true;
