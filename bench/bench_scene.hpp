@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 #include <wetdem/wetdem.hpp>
@@ -276,11 +277,80 @@ inline const Bed& large_bed() {
   return bed;
 }
 
+/// Adds the bed's spheres (positions, radii, velocities) to a particle store.
+inline void load_particles(wetdem::Particles<T>& p, const Bed& bed) {
+  for (std::size_t k = 0; k < bed.size(); ++k)
+    p.add(bed.x[k], bed.r[k], density, wetdem::Motion::free, bed.v[k], bed.w[k]);
+}
+
 /// Loads the bed into a fresh simulation (particles and the floor).
 template <class Sim> void load_bed(Sim& sim, const Bed& bed) {
-  for (std::size_t k = 0; k < bed.size(); ++k)
-    sim.particles().add(bed.x[k], bed.r[k], density, wetdem::Motion::free, bed.v[k], bed.w[k]);
+  load_particles(sim.particles(), bed);
   sim.walls().add(wetdem::PlaneWall<T>(Vec3<T>::Zero(), Vec3<T>(0, 0, 1)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// What the kernel and step benchmarks run
+// ---------------------------------------------------------------------------------------------
+
+/// The event sink Simulation uses for a model (events only when bridges can form).
+template <class Model>
+using SinkOf = std::conditional_t<Model::can_bond, wetdem::ContactEvents<T>, wetdem::NoEvents>;
+
+/// The contact kernel's scene: the bed's spheres and their pair list (no floor, no driver).
+/// evaluate() is what BM_ContactKernel times: the forces reset, then one evaluate_pairs on one
+/// thread. Construction warms it up with three evaluations: bridges form on every touching pair
+/// (formation volume 20 nl), friction springs get their first elongation, and the data is in
+/// cache as in a running simulation.
+template <class Model> struct KernelScene {
+  Model model = make_model<Model>();
+  wetdem::Box<T> box;
+  wetdem::Particles<T> p;
+  wetdem::NeighborList<Model, wetdem::Box<T>> neighbors{skin, model.reach()};
+  SinkOf<Model> sink;
+
+  explicit KernelScene(const Bed& bed) : box(bed.box()) {
+    load_particles(p, bed);
+    neighbors.rebuild(p, box);
+    for (int k = 0; k < 3; ++k)
+      evaluate();
+  }
+  void evaluate() {
+    p.reset_forces(gravity, 1, Model::rotation);
+    sink.clear();
+    wetdem::evaluate_pairs(model, p, neighbors.pairs(), box, time_step(), sink);
+  }
+};
+
+/// Steps between loading the bed and the timing of a step benchmark (lists built, bridges formed).
+inline constexpr int warmup_steps = 5;
+
+/// Library drivers of the step benchmarks: the bed, its floor, periodic in x and y.
+template <class Model, class Liquid = wetdem::NoLiquid>
+using BedSim =
+    wetdem::Simulation<Model, wetdem::Box<T>, wetdem::WallTypes<wetdem::PlaneWall<T>>, Liquid>;
+
+/// The step benchmarks' simulation of composition Sim::model_type (the wet one with liquid
+/// migration, its bridges filled from films), empty.
+template <class Sim> Sim make_bed_sim(const Bed& bed, int threads, int sort_every) {
+  using Model = typename Sim::model_type;
+  const typename Sim::Params params{time_step(), skin, gravity, threads, sort_every};
+  if constexpr (Model::can_bond)
+    return Sim(migrating_wet_model(), params, bed.box(), table_migration());
+  else
+    return Sim(make_model<Model>(), params, bed.box());
+}
+
+/// With a migration policy, puts the films of initial condition A on the loaded bed (every particle
+/// V_f0 = 50 nl, bridges formed on the touching pairs in a seeded random order from the films, eq.
+/// 4); floor bridges then form from the films on the first step.
+template <class Sim> void load_liquid(Sim& sim) {
+  if constexpr (!std::is_same_v<std::decay_t<decltype(sim.liquid())>, wetdem::NoLiquid>) {
+    sim.detect();
+    wetdem::wet_films_then_bridges(sim.model(), sim.particles(), sim.neighbors().pairs(),
+                                   sim.domain(), sim.liquid(), film_volume, 7u);
+    sim.invalidate();
+  }
 }
 
 } // namespace wetdem_bench

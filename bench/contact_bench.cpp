@@ -67,19 +67,11 @@ namespace {
 
 using namespace wetdem_bench;
 using wetdem::Box;
-using wetdem::ContactEvents;
 using wetdem::NeighborList;
-using wetdem::NoEvents;
 using wetdem::Particles;
-using wetdem::PlaneWall;
-using wetdem::Simulation;
 
 static_assert(Dry::state_bytes == 0, "a dry frictionless model must store no per-contact state");
 static_assert(Dry::stateless && !DryFriction::stateless && !WetFriction::stateless);
-
-/// The event sink Simulation uses for a model (events only when bridges can form).
-template <class Model>
-using SinkOf = std::conditional_t<Model::can_bond, ContactEvents<T>, NoEvents>;
 
 /// CPU time of the calling thread [s] (the clock Google Benchmark's rates use by default); wall
 /// time where the thread CPU clock is not available.
@@ -108,27 +100,10 @@ template <class Model> std::size_t bonded_pairs(const typename NeighborList<Mode
 }
 
 template <class Model> void BM_ContactKernel(benchmark::State& state) {
-  const Bed& bed = settled_bed();
-  const Model model = make_model<Model>();
-  const Box<T> box = bed.box();
-  const T dt = time_step();
-
-  Particles<T> p;
-  for (std::size_t k = 0; k < bed.size(); ++k)
-    p.add(bed.x[k], bed.r[k], density, wetdem::Motion::free, bed.v[k], bed.w[k]);
-  NeighborList<Model, Box<T>> neighbors(skin, model.reach());
-  neighbors.rebuild(p, box);
-  auto& list = neighbors.pairs();
-  SinkOf<Model> sink;
-
-  // Warm-up: bridges form on every touching pair (formation volume 20 nl), friction springs get
-  // their first elongation, and the data is brought into cache as in a running simulation.
-  for (int k = 0; k < 3; ++k) {
-    p.reset_forces(gravity, 1, Model::rotation);
-    sink.clear();
-    wetdem::evaluate_pairs(model, p, list, box, dt, sink);
-  }
-  const std::size_t touching = touching_pairs(p, list, box);
+  KernelScene<Model> scene(settled_bed());
+  const auto& p = scene.p;
+  const auto& list = scene.neighbors.pairs();
+  const std::size_t touching = touching_pairs(p, list, scene.box);
   if (Model::can_bond && bonded_pairs<Model>(list) < touching) {
     state.SkipWithError("bridges missing on touching pairs after warm-up");
     return;
@@ -136,9 +111,7 @@ template <class Model> void BM_ContactKernel(benchmark::State& state) {
 
   const double t0 = thread_cpu_seconds();
   for (auto _ : state) {
-    p.reset_forces(gravity, 1, Model::rotation);
-    sink.clear();
-    wetdem::evaluate_pairs(model, p, list, box, dt, sink);
+    scene.evaluate();
     benchmark::DoNotOptimize(p.f.data());
     benchmark::ClobberMemory();
   }
@@ -166,8 +139,7 @@ void BM_KernelFloor(benchmark::State& state) {
   const Bed& bed = settled_bed();
   const Box<T> box = bed.box();
   Particles<T> p;
-  for (std::size_t k = 0; k < bed.size(); ++k)
-    p.add(bed.x[k], bed.r[k], density, wetdem::Motion::free, bed.v[k], bed.w[k]);
+  load_particles(p, bed);
   NeighborList<Dry, Box<T>> neighbors(skin);
   neighbors.rebuild(p, box);
   const auto& list = neighbors.pairs();
@@ -277,13 +249,6 @@ void BM_Machine_triad(benchmark::State& state) {
 constexpr benchmark::IterationCount step_iterations = 400;
 /// The same for the 90,000-sphere bed (about 15 ms per step).
 constexpr benchmark::IterationCount large_step_iterations = 100;
-/// Steps between loading the bed and the timing (lists built, bridges formed).
-constexpr int warmup_steps = 5;
-
-/// Library drivers of the step benchmarks: the bed, its floor, periodic in x and y.
-template <class Model, class Liquid = wetdem::NoLiquid>
-using BedSim = Simulation<Model, Box<T>, wetdem::WallTypes<PlaneWall<T>>, Liquid>;
-
 /// Counters common to the step benchmarks. `start`/`end`: positions at the start and end of the
 /// timing; `contacts`: touching particle and floor contacts at the start of the timing.
 void step_counters(benchmark::State& state, double cpu, const std::vector<Vec3<T>>& start,
@@ -311,35 +276,12 @@ void step_counters(benchmark::State& state, double cpu, const std::vector<Vec3<T
   per_item_ns(state, "ns_per_contact", cpu, double(pair_contacts + floor_contacts));
 }
 
-/// With a migration policy, puts the films of initial condition A on the loaded bed (every particle
-/// V_f0 = 50 nl, bridges formed on the touching pairs in a seeded random order from the films, eq.
-/// 4); floor bridges then form from the films on the first step.
-template <class Sim> void load_liquid(Sim& sim) {
-  if constexpr (!std::is_same_v<typename std::decay_t<decltype(sim.liquid())>, wetdem::NoLiquid>) {
-    sim.detect();
-    wetdem::wet_films_then_bridges(sim.model(), sim.particles(), sim.neighbors().pairs(),
-                                   sim.domain(), sim.liquid(), film_volume, 7u);
-    sim.invalidate();
-  }
-}
-
 /// Storage order of the particles during a step benchmark.
 enum class Layout {
   as_built,       ///< the bed's own order (its lattice, layer by layer: already local)
   shuffled,       ///< a random permutation (what a long run without sorting drifts towards)
   shuffled_sorted ///< the same permutation, then Simulation::Params::sort_every = 1
 };
-
-/// The step benchmarks' simulation of composition Sim::model_type (the wet one with liquid
-/// migration, its bridges filled from films).
-template <class Sim> Sim make_bed_sim(const Bed& bed, int threads, int sort_every) {
-  using Model = typename Sim::model_type;
-  const typename Sim::Params params{time_step(), skin, gravity, threads, sort_every};
-  if constexpr (Model::can_bond)
-    return Sim(migrating_wet_model(), params, bed.box(), table_migration());
-  else
-    return Sim(make_model<Model>(), params, bed.box());
-}
 
 /// Positions indexed by particle id (storage order may change during a run).
 std::vector<Vec3<T>> positions_by_id(const Particles<T>& p) {

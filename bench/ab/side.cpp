@@ -22,54 +22,25 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// BM_ContactKernel's work: the bed's forces reset, then one evaluate_pairs on one thread.
-template <class Model> struct KernelBed {
-  using Sink = std::conditional_t<Model::can_bond, wetdem::ContactEvents<T>, wetdem::NoEvents>;
-  Model model = make_model<Model>();
-  wetdem::Particles<T> p;
-  wetdem::NeighborList<Model, wetdem::Box<T>> neighbors{skin, model.reach()};
-  Sink sink;
-  wetdem::Box<T> box = settled_bed().box();
-
-  KernelBed() {
-    const Bed& bed = settled_bed();
-    for (std::size_t k = 0; k < bed.size(); ++k)
-      p.add(bed.x[k], bed.r[k], density, wetdem::Motion::free, bed.v[k], bed.w[k]);
-    neighbors.rebuild(p, box);
-    for (int k = 0; k < 3; ++k)
-      once();
+/// The best time of `calls` of BM_ContactKernel's work (KernelScene::evaluate).
+template <class Model> double best_of(KernelScene<Model>& scene, int calls) {
+  double b = 1e9;
+  for (int c = 0; c < calls; ++c) {
+    const auto t0 = std::chrono::steady_clock::now();
+    scene.evaluate();
+    b = std::min(b, seconds_since(t0));
   }
-  void once() {
-    p.reset_forces(gravity, 1, Model::rotation);
-    sink.clear();
-    wetdem::evaluate_pairs(model, p, neighbors.pairs(), box, time_step(), sink);
-  }
-  double best(int calls) {
-    double b = 1e9;
-    for (int c = 0; c < calls; ++c) {
-      const auto t0 = std::chrono::steady_clock::now();
-      once();
-      b = std::min(b, seconds_since(t0));
-    }
-    return b;
-  }
-};
+  return b;
+}
 
 /// BM_Step/wet_friction's scene: the bed with its floor and liquid migration, films of 50 nl.
 struct StepBed {
-  using Sim =
-      wetdem::Simulation<WetFriction, wetdem::Box<T>, wetdem::WallTypes<wetdem::PlaneWall<T>>,
-                         wetdem::LiquidMigration<T>>;
+  using Sim = BedSim<WetFriction, wetdem::LiquidMigration<T>>;
   Sim sim;
-  explicit StepBed(int threads)
-      : sim(migrating_wet_model(), {time_step(), skin, gravity, threads, 0}, settled_bed().box(),
-            table_migration()) {
+  explicit StepBed(int threads) : sim(make_bed_sim<Sim>(settled_bed(), threads, 0)) {
     load_bed(sim, settled_bed());
-    sim.detect();
-    wetdem::wet_films_then_bridges(sim.model(), sim.particles(), sim.neighbors().pairs(),
-                                   sim.domain(), sim.liquid(), film_volume, 7u);
-    sim.invalidate();
-    sim.run(5);
+    load_liquid(sim);
+    sim.run(warmup_steps);
   }
 };
 
@@ -77,10 +48,12 @@ struct StepBed {
 
 /// The best time of `calls` kernel evaluations: which = 0 dry, 1 dry_friction, 2 wet_friction.
 double AB_SIDE(kernel)(int which, int calls) {
-  static KernelBed<Dry> dry;
-  static KernelBed<DryFriction> friction;
-  static KernelBed<WetFriction> wet;
-  return which == 0 ? dry.best(calls) : which == 1 ? friction.best(calls) : wet.best(calls);
+  static KernelScene<Dry> dry(settled_bed());
+  static KernelScene<DryFriction> friction(settled_bed());
+  static KernelScene<WetFriction> wet(settled_bed());
+  return which == 0   ? best_of(dry, calls)
+         : which == 1 ? best_of(friction, calls)
+                      : best_of(wet, calls);
 }
 
 /// Seconds for `steps` steps of the wet bed on `threads` threads (1 or 2; one scene each, kept
