@@ -12,6 +12,8 @@
 //                        calls each, the best call per block)
 //   ab step [threads]    BM_Step/wet_friction's scene (blocks of 20 steps; threads 1 or 2)
 //   ab step 1 2          one thread (side a) against two (side b) of the same tree
+//   ab step_shuffled [threads [threads_b]]
+//                        the same scene with storage in a random order (never sorted)
 
 #include <algorithm>
 #include <cstdio>
@@ -21,8 +23,8 @@
 
 double kernel_a(int which, int calls);
 double kernel_b(int which, int calls);
-double step_a(int threads, int steps);
-double step_b(int threads, int steps);
+double step_a(int threads, int steps, bool shuffled);
+double step_b(int threads, int steps, bool shuffled);
 
 namespace {
 
@@ -62,19 +64,21 @@ int main(int argc, char** argv) {
           names[w], 120, 1.0, [w] { return kernel_a(w, 15); }, [w] { return kernel_b(w, 15); });
     return 0;
   }
-  if (std::strcmp(mode, "step") == 0) {
+  const bool shuffled = std::strcmp(mode, "step_shuffled") == 0;
+  if (shuffled || std::strcmp(mode, "step") == 0) {
     const int ta = argc > 2 ? std::atoi(argv[2]) : 1, tb = argc > 3 ? std::atoi(argv[3]) : ta;
     if (ta < 1 || ta > 2 || tb < 1 || tb > 2) {
       std::fprintf(stderr, "ab: threads must be 1 or 2 (got %d, %d)\n", ta, tb);
       return 2;
     }
     char name[64];
-    std::snprintf(name, sizeof name, "step, threads %d / %d", ta, tb);
+    std::snprintf(name, sizeof name, "%s, threads %d / %d", mode, ta, tb);
     constexpr int steps = 20;
     compare(
-        name, 100, steps, [&] { return step_a(ta, steps); }, [&] { return step_b(tb, steps); });
+        name, 100, steps, [&] { return step_a(ta, steps, shuffled); },
+        [&] { return step_b(tb, steps, shuffled); });
     return 0;
   }
-  std::fprintf(stderr, "usage: ab kernel | ab step [threads_a [threads_b]]\n");
+  std::fprintf(stderr, "usage: ab kernel | ab step[_shuffled] [threads_a [threads_b]]\n");
   return 2;
 }

@@ -13,6 +13,7 @@
 #include <type_traits>
 
 #include "bench_scene.hpp"
+#include "random_order.hpp"
 
 namespace {
 
@@ -33,12 +34,15 @@ template <class Model> double best_of(KernelScene<Model>& scene, int calls) {
   return b;
 }
 
-/// BM_Step/wet_friction's scene: the bed with its floor and liquid migration, films of 50 nl.
+/// BM_Step/wet_friction's scene: the bed with its floor and liquid migration, films of 50 nl;
+/// shuffled: storage in BM_Step/wet_friction_shuffled's random order, never sorted.
 struct StepBed {
   using Sim = BedSim<WetFriction, wetdem::LiquidMigration<T>>;
   Sim sim;
-  explicit StepBed(int threads) : sim(make_bed_sim<Sim>(settled_bed(), threads, 0)) {
+  StepBed(int threads, bool shuffled) : sim(make_bed_sim<Sim>(settled_bed(), threads, 0)) {
     load_bed(sim, settled_bed());
+    if (shuffled)
+      sim.reorder(random_order(settled_bed().size(), 5));
     load_liquid(sim);
     sim.run(warmup_steps);
   }
@@ -56,11 +60,11 @@ double AB_SIDE(kernel)(int which, int calls) {
                       : best_of(wet, calls);
 }
 
-/// Seconds for `steps` steps of the wet bed on `threads` threads (1 or 2; one scene each, kept
-/// from call to call, so both sides run the same physics step for step).
-double AB_SIDE(step)(int threads, int steps) {
-  static StepBed one(1), two(2);
-  StepBed& bed = threads == 1 ? one : two;
+/// Seconds for `steps` steps of the wet bed on `threads` threads (1 or 2; one scene each per
+/// storage order, kept from call to call, so both sides run the same physics step for step).
+double AB_SIDE(step)(int threads, int steps, bool shuffled) {
+  static StepBed one(1, false), two(2, false), one_shuffled(1, true), two_shuffled(2, true);
+  StepBed& bed = shuffled ? (threads == 1 ? one_shuffled : two_shuffled) : threads == 1 ? one : two;
   const auto t0 = std::chrono::steady_clock::now();
   bed.sim.run(std::uint64_t(steps));
   return seconds_since(t0);
