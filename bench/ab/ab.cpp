@@ -12,6 +12,9 @@
 //                        calls each, the best call per block)
 //   ab step [threads]    BM_Step/wet_friction's scene (blocks of 20 steps; threads 1 or 2)
 //   ab step 1 2          one thread (side a) against two (side b) of the same tree
+//   ab rebuild           NeighborList::rebuild of the bed with wet_friction's history (60
+//                        blocks of 5 calls, the best call per block), then that of a 30 deg
+//                        wedge of 3,800 spheres (the quick split-bottom demo's size)
 //   ab step_shuffled [threads [threads_b]]
 //                        the same scene with storage in a random order (never sorted)
 
@@ -23,6 +26,10 @@
 
 double kernel_a(int which, int calls);
 double kernel_b(int which, int calls);
+double rebuild_a(int calls);
+double rebuild_b(int calls);
+double rebuild_wedge_a(int calls);
+double rebuild_wedge_b(int calls);
 double step_a(int threads, int steps, bool shuffled);
 double step_b(int threads, int steps, bool shuffled);
 
@@ -64,6 +71,14 @@ int main(int argc, char** argv) {
           names[w], 120, 1.0, [w] { return kernel_a(w, 15); }, [w] { return kernel_b(w, 15); });
     return 0;
   }
+  if (std::strcmp(mode, "rebuild") == 0) {
+    compare(
+        "rebuild", 60, 1.0, [] { return rebuild_a(5); }, [] { return rebuild_b(5); });
+    compare(
+        "rebuild wedge", 60, 1.0, [] { return rebuild_wedge_a(5); },
+        [] { return rebuild_wedge_b(5); });
+    return 0;
+  }
   const bool shuffled = std::strcmp(mode, "step_shuffled") == 0;
   if (shuffled || std::strcmp(mode, "step") == 0) {
     const int ta = argc > 2 ? std::atoi(argv[2]) : 1, tb = argc > 3 ? std::atoi(argv[3]) : ta;
@@ -79,6 +94,7 @@ int main(int argc, char** argv) {
         [&] { return step_b(tb, steps, shuffled); });
     return 0;
   }
-  std::fprintf(stderr, "usage: ab kernel | ab step[_shuffled] [threads_a [threads_b]]\n");
+  std::fprintf(stderr,
+               "usage: ab kernel | ab rebuild | ab step[_shuffled] [threads_a [threads_b]]\n");
   return 2;
 }

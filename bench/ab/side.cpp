@@ -9,7 +9,9 @@
 #define AB_SIDE(name) AB_JOIN(name, AB_SUFFIX)
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <random>
 #include <type_traits>
 
 #include "bench_scene.hpp"
@@ -23,12 +25,12 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// The best time of `calls` of BM_ContactKernel's work (KernelScene::evaluate).
-template <class Model> double best_of(KernelScene<Model>& scene, int calls) {
+/// The best time of `calls` calls of f().
+template <class F> double best_of(int calls, const F& f) {
   double b = 1e9;
   for (int c = 0; c < calls; ++c) {
     const auto t0 = std::chrono::steady_clock::now();
-    scene.evaluate();
+    f();
     b = std::min(b, seconds_since(t0));
   }
   return b;
@@ -48,6 +50,32 @@ struct StepBed {
   }
 };
 
+/// A 30 deg wedge of the split-bottom cell at the quick demo's size (radii 14.7-110 mm, 12 mm
+/// deep, about 3,800 spheres on a jittered cubic lattice of 2.1 mm, radii as the bed's): what the
+/// wedge's rebuild searches, with its rotated images across the seam.
+struct WedgeCloud {
+  WetFriction model = make_model<WetFriction>();
+  wetdem::Wedge<T> wedge{wetdem::pi<T> / 6};
+  wetdem::Particles<T> p;
+  wetdem::NeighborList<WetFriction, wetdem::Wedge<T>> neighbors{skin, model.reach()};
+
+  WedgeCloud() {
+    std::mt19937_64 rng(11u);
+    const T a = 2.1e-3, r_in = 14.7e-3, r_out = 110e-3, depth = 12e-3;
+    for (T z = a / 2; z < depth; z += a)
+      for (T y = a / 2; y < r_out; y += a)
+        for (T x = a / 2; x < r_out; x += a) {
+          const T rho = std::hypot(x, y), phi = std::atan2(y, x);
+          if (rho < r_in + a / 2 || rho > r_out - a / 2 || phi > wedge.angle() - a / (2 * rho))
+            continue;
+          const Vec3<T> at(x + 0.1 * a * (uniform01(rng) - 0.5),
+                           y + 0.1 * a * (uniform01(rng) - 0.5), z);
+          p.add(at, r_min * (1 + uniform01(rng)), density);
+        }
+    neighbors.rebuild(p, wedge);
+  }
+};
+
 } // namespace
 
 /// The best time of `calls` kernel evaluations: which = 0 dry, 1 dry_friction, 2 wet_friction.
@@ -55,9 +83,24 @@ double AB_SIDE(kernel)(int which, int calls) {
   static KernelScene<Dry> dry(settled_bed());
   static KernelScene<DryFriction> friction(settled_bed());
   static KernelScene<WetFriction> wet(settled_bed());
-  return which == 0   ? best_of(dry, calls)
-         : which == 1 ? best_of(friction, calls)
-                      : best_of(wet, calls);
+  if (which == 0)
+    return best_of(calls, [] { dry.evaluate(); });
+  if (which == 1)
+    return best_of(calls, [] { friction.evaluate(); });
+  return best_of(calls, [] { wet.evaluate(); });
+}
+
+/// The best time of `calls` list rebuilds of the bed (wet_friction's history carried): the
+/// cell search, the history's carry-over and the touching-first order.
+double AB_SIDE(rebuild)(int calls) {
+  static KernelScene<WetFriction> wet(settled_bed());
+  return best_of(calls, [] { wet.neighbors.rebuild(wet.p, wet.box); });
+}
+
+/// The best time of `calls` list rebuilds of the wedge cloud.
+double AB_SIDE(rebuild_wedge)(int calls) {
+  static WedgeCloud cloud;
+  return best_of(calls, [] { cloud.neighbors.rebuild(cloud.p, cloud.wedge); });
 }
 
 /// Seconds for `steps` steps of the wet bed on `threads` threads (1 or 2; one scene each per

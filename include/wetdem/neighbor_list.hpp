@@ -240,8 +240,9 @@ public:
     } else {
       grid_.build(p.x, p.id, cutoff, dom);
       order_ = grid_.order();
-      search_cells(threads, [&](std::size_t c, std::size_t nc, ImageCode code, auto& out) {
-        pair_cells(p, dom, c, nc, code, out);
+      sort_items(p.x, p, order_);
+      search_cells(threads, [&](std::size_t c, const SlotRun& run, auto& out) {
+        pair_cells(dom, c, run, out);
       });
     }
     assign_carrying(p, dom, candidates_);
@@ -453,21 +454,46 @@ private:
     return none_;
   }
 
-  /// Fills candidates_ by calling pair_fn(cell, neighbour cell, image code, out) for every cell
-  /// and its forward half-stencil, in cell order. With several threads each takes a contiguous
-  /// run of cells holding about the same number of particles, into a list of its own; the lists
-  /// are joined in thread order, which is cell order.
+  /// Grid slots [begin, end) of neighbour cells that follow each other in the grid's order and
+  /// are seen through the same image; `own`: the run starts with the searched cell itself, whose
+  /// slots after the searched one's are its partners.
+  struct SlotRun {
+    std::size_t begin, end;
+    ImageCode code;
+    bool own;
+  };
+
+  /// Fills candidates_ by calling pair_fn(cell, run, out) for every cell and the runs of slots
+  /// of its forward half-stencil (neighbour cells next to each other along the grid's fastest
+  /// axis joined into one run), in cell order. With several threads each takes a contiguous run
+  /// of cells holding about the same number of particles, into a list of its own; the lists are
+  /// joined in thread order, which is cell order.
   template <class PairFn> void search_cells(int threads, PairFn pair_fn) {
     const auto& dims = grid_.dims();
     const std::size_t cells = std::size_t(dims[0]) * std::size_t(dims[1]) * std::size_t(dims[2]);
     auto scan = [&](std::size_t c0, std::size_t c1, std::vector<PairCandidate>& out) {
       for (std::size_t c = c0; c < c1; ++c) {
+        if (grid_.begin(c) == grid_.end(c))
+          continue;
         const int cx = int(c % std::size_t(dims[0]));
         const int cy = int(c / std::size_t(dims[0]) % std::size_t(dims[1]));
         const int cz = int(c / (std::size_t(dims[0]) * std::size_t(dims[1])));
+        SlotRun run{0, 0, ImageCode(0), false};
+        std::size_t last = 0;
+        bool open = false;
         for_stencil(cx, cy, cz, [&](std::size_t a, std::size_t b, ImageCode code) {
-          pair_fn(a, b, code, out);
+          if (open && b == last + 1 && code == run.code) {
+            run.end = grid_.end(b);
+          } else {
+            if (open && run.begin < run.end)
+              pair_fn(c, run, out);
+            run = {grid_.begin(b), grid_.end(b), code, a == b};
+            open = true;
+          }
+          last = b;
         });
+        if (open && run.begin < run.end)
+          pair_fn(c, run, out);
       }
     };
     candidates_.clear();
@@ -538,19 +564,67 @@ private:
         }
   }
 
-  void pair_cells(const Particles<T>& p, const Domain& dom, std::size_t c, std::size_t nc,
-                  ImageCode code, std::vector<PairCandidate>& out) const {
+  /// The binned items' positions and radii in the grid's order (slot u: item order()[u]), so
+  /// that the search reads them in sequence. `source[e]` is the particle of item e.
+  template <class Source>
+  void sort_items(const std::vector<Vec3<T>>& x, const Particles<T>& p, const Source& source) {
     const auto& ord = grid_.order();
+    const std::size_t n = ord.size();
+    for (auto* a : {&slot_x_, &slot_y_, &slot_z_, &slot_r_})
+      a->resize(n);
+    for (std::size_t u = 0; u < n; ++u) {
+      const Vec3<T>& at = x[ord[u]];
+      slot_x_[u] = at[0];
+      slot_y_[u] = at[1];
+      slot_z_[u] = at[2];
+      slot_r_[u] = p.r[source[u]];
+    }
+  }
+
+  /// hit(u, q) for each slot q of `run` (after u, in the run of u's own cell) whose item, moved
+  /// by `shift`, lies within r_u + r_q + reach + skin of slot u's, for every slot u of cell c,
+  /// in slot order. The distance tests of up to `batch` slots go first, as one loop the
+  /// compiler vectorises (the same sums as (x_q + shift - x_u).squaredNorm() < reach^2, as
+  /// the sign of the difference), then the hits are collected without a branch (a test passes
+  /// about once in eight and would mispredict).
+  template <class Hit>
+  void for_near(std::size_t c, const SlotRun& run, const Vec3<T>& shift, Hit&& hit) const {
+    constexpr std::size_t batch = 32;
+    const T* const sx = slot_x_.data();
+    const T* const sy = slot_y_.data();
+    const T* const sz = slot_z_.data();
+    const T* const sr = slot_r_.data();
+    const T hx = shift[0], hy = shift[1], hz = shift[2], reach = reach_, skin = skin_;
     for (std::size_t u = grid_.begin(c); u < grid_.end(c); ++u) {
-      const Index a = ord[u];
-      const std::size_t first = nc == c ? u + 1 : grid_.begin(nc);
-      for (std::size_t q = first; q < grid_.end(nc); ++q) {
-        const Index b = ord[q];
-        const T reach = p.r[a] + p.r[b] + reach_ + skin_;
-        if ((dom.image_position(code, p.x[b]) - p.x[a]).squaredNorm() < reach * reach)
-          out.push_back({a, b, code});
+      const T xu = sx[u], yu = sy[u], zu = sz[u], ru = sr[u];
+      for (std::size_t q = run.own ? u + 1 : run.begin; q < run.end; q += batch) {
+        const std::size_t m = std::min(batch, run.end - q);
+        T gap[batch];
+        for (std::size_t k = 0; k < m; ++k) {
+          const T dx = (sx[q + k] + hx) - xu, dy = (sy[q + k] + hy) - yu;
+          const T dz = (sz[q + k] + hz) - zu, within = ru + sr[q + k] + reach + skin;
+          gap[k] = ((dx * dx + dy * dy) + dz * dz) - within * within;
+        }
+        std::uint32_t found[batch];
+        std::size_t hits = 0;
+        for (std::size_t k = 0; k < m; ++k) {
+          found[hits] = std::uint32_t(q + k);
+          hits += std::size_t(gap[k] < T(0));
+        }
+        for (std::size_t h = 0; h < hits; ++h)
+          hit(u, std::size_t(found[h]));
       }
     }
+  }
+
+  /// Translating domains: an image is the partner moved by image_position(code, 0).
+  void pair_cells(const Domain& dom, std::size_t c, const SlotRun& run,
+                  std::vector<PairCandidate>& out) const {
+    const auto& ord = grid_.order();
+    const Vec3<T> shift = dom.image_position(run.code, Vec3<T>::Zero());
+    for_near(c, run, shift, [&](std::size_t u, std::size_t q) {
+      out.push_back({ord[u], ord[q], run.code});
+    });
   }
 
   /// Rotating domains with a seam: real particles and rotated images of those within one cutoff
@@ -587,39 +661,36 @@ private:
           push(a, ImageCode(0));
       }
     grid_.build(ext_x_, ext_key_, cutoff, Box<T>());
+    slot_src_.resize(grid_.order().size());
+    for (std::size_t u = 0; u < slot_src_.size(); ++u)
+      slot_src_[u] = ext_src_[grid_.order()[u]];
+    sort_items(ext_x_, p, slot_src_);
     order_.clear();
     for (Index e : grid_.order())
       if (ext_code_[e] == Domain::identity)
         order_.push_back(ext_src_[e]);
-    search_cells(threads, [&](std::size_t c, std::size_t nc, ImageCode, auto& out) {
-      pair_ghost_cells(p, c, nc, out);
+    search_cells(threads, [&](std::size_t c, const SlotRun& run, auto& out) {
+      pair_ghost_cells(p, c, run, out);
     });
   }
 
-  void pair_ghost_cells(const Particles<T>& p, std::size_t c, std::size_t nc,
+  void pair_ghost_cells(const Particles<T>& p, std::size_t c, const SlotRun& run,
                         std::vector<PairCandidate>& out) const {
     const auto& ord = grid_.order();
-    for (std::size_t u = grid_.begin(c); u < grid_.end(c); ++u) {
-      const Index e = ord[u];
-      const std::size_t first = nc == c ? u + 1 : grid_.begin(nc);
-      for (std::size_t q = first; q < grid_.end(nc); ++q) {
-        const Index f = ord[q];
-        const bool real_e = ext_code_[e] == Domain::identity;
-        const bool real_f = ext_code_[f] == Domain::identity;
-        const Index a = ext_src_[e], b = ext_src_[f];
-        if ((!real_e && !real_f) || a == b)
-          continue;
-        const T reach = p.r[a] + p.r[b] + reach_ + skin_;
-        if ((ext_x_[f] - ext_x_[e]).squaredNorm() >= reach * reach)
-          continue;
-        if (real_e && real_f)
-          out.push_back({a, b, Domain::identity});
-        else if (real_e && p.id[a] < p.id[b])
-          out.push_back({a, b, ext_code_[f]});
-        else if (real_f && p.id[b] < p.id[a])
-          out.push_back({b, a, ext_code_[e]});
-      }
-    }
+    for_near(c, run, Vec3<T>::Zero(), [&](std::size_t u, std::size_t q) {
+      const Index e = ord[u], f = ord[q];
+      const bool real_e = ext_code_[e] == Domain::identity;
+      const bool real_f = ext_code_[f] == Domain::identity;
+      const Index a = ext_src_[e], b = ext_src_[f];
+      if ((!real_e && !real_f) || a == b)
+        return;
+      if (real_e && real_f)
+        out.push_back({a, b, Domain::identity});
+      else if (real_e && p.id[a] < p.id[b])
+        out.push_back({a, b, ext_code_[f]});
+      else if (real_f && p.id[b] < p.id[a])
+        out.push_back({b, a, ext_code_[e]});
+    });
   }
 
   static constexpr std::size_t none_ = std::numeric_limits<std::size_t>::max();
@@ -634,6 +705,8 @@ private:
   std::vector<std::uint64_t> ext_key_;
   std::vector<Index> ext_src_;
   std::vector<ImageCode> ext_code_;
+  std::vector<T> slot_x_, slot_y_, slot_z_, slot_r_; ///< sort_items: by grid slot
+  std::vector<Index> slot_src_;                      ///< a ghost search's particle per slot
   list_type list_, old_;
   std::vector<std::uint8_t> group_; ///< order_touching_first: each pair's group
   detail::CellGrid<T> grid_;
