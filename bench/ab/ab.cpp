@@ -12,7 +12,8 @@
 //                        calls each, the best call per block)
 //   ab step [threads]    BM_Step/wet_friction's scene (blocks of 20 steps; threads 1 or 2)
 //   ab step 1 2          one thread (side a) against two (side b) of the same tree
-//   ab rebuild           NeighborList::rebuild of the bed with wet_friction's history (60
+//   ab rebuild [threads [threads_b]]
+//                        NeighborList::rebuild of the bed with wet_friction's history (60
 //                        blocks of 5 calls, the best call per block), then that of a 30 deg
 //                        wedge of 3,800 spheres (the quick split-bottom demo's size)
 //   ab step_shuffled [threads [threads_b]]
@@ -26,10 +27,10 @@
 
 double kernel_a(int which, int calls);
 double kernel_b(int which, int calls);
-double rebuild_a(int calls);
-double rebuild_b(int calls);
-double rebuild_wedge_a(int calls);
-double rebuild_wedge_b(int calls);
+double rebuild_a(int calls, int threads);
+double rebuild_b(int calls, int threads);
+double rebuild_wedge_a(int calls, int threads);
+double rebuild_wedge_b(int calls, int threads);
 double step_a(int threads, int steps, bool shuffled);
 double step_b(int threads, int steps, bool shuffled);
 
@@ -71,22 +72,24 @@ int main(int argc, char** argv) {
           names[w], 120, 1.0, [w] { return kernel_a(w, 15); }, [w] { return kernel_b(w, 15); });
     return 0;
   }
+  const int ta = argc > 2 ? std::atoi(argv[2]) : 1, tb = argc > 3 ? std::atoi(argv[3]) : ta;
+  if (ta < 1 || ta > 2 || tb < 1 || tb > 2) {
+    std::fprintf(stderr, "ab: threads must be 1 or 2 (got %d, %d)\n", ta, tb);
+    return 2;
+  }
+  char name[64];
   if (std::strcmp(mode, "rebuild") == 0) {
+    std::snprintf(name, sizeof name, "rebuild, threads %d / %d", ta, tb);
     compare(
-        "rebuild", 60, 1.0, [] { return rebuild_a(5); }, [] { return rebuild_b(5); });
+        name, 60, 1.0, [&] { return rebuild_a(5, ta); }, [&] { return rebuild_b(5, tb); });
+    std::snprintf(name, sizeof name, "rebuild wedge, %d / %d", ta, tb);
     compare(
-        "rebuild wedge", 60, 1.0, [] { return rebuild_wedge_a(5); },
-        [] { return rebuild_wedge_b(5); });
+        name, 60, 1.0, [&] { return rebuild_wedge_a(5, ta); },
+        [&] { return rebuild_wedge_b(5, tb); });
     return 0;
   }
   const bool shuffled = std::strcmp(mode, "step_shuffled") == 0;
   if (shuffled || std::strcmp(mode, "step") == 0) {
-    const int ta = argc > 2 ? std::atoi(argv[2]) : 1, tb = argc > 3 ? std::atoi(argv[3]) : ta;
-    if (ta < 1 || ta > 2 || tb < 1 || tb > 2) {
-      std::fprintf(stderr, "ab: threads must be 1 or 2 (got %d, %d)\n", ta, tb);
-      return 2;
-    }
-    char name[64];
     std::snprintf(name, sizeof name, "%s, threads %d / %d", mode, ta, tb);
     constexpr int steps = 20;
     compare(
@@ -95,6 +98,6 @@ int main(int argc, char** argv) {
     return 0;
   }
   std::fprintf(stderr,
-               "usage: ab kernel | ab rebuild | ab step[_shuffled] [threads_a [threads_b]]\n");
+               "usage: ab kernel | ab rebuild | step | step_shuffled [threads_a [threads_b]]\n");
   return 2;
 }

@@ -90,17 +90,17 @@ double AB_SIDE(kernel)(int which, int calls) {
   return best_of(calls, [] { wet.evaluate(); });
 }
 
-/// The best time of `calls` list rebuilds of the bed (wet_friction's history carried): the
-/// cell search, the history's carry-over and the touching-first order.
-double AB_SIDE(rebuild)(int calls) {
+/// The best time of `calls` list rebuilds of the bed (wet_friction's history carried) on
+/// `threads` threads: the cell search, the history's carry-over and the touching-first order.
+double AB_SIDE(rebuild)(int calls, int threads) {
   static KernelScene<WetFriction> wet(settled_bed());
-  return best_of(calls, [] { wet.neighbors.rebuild(wet.p, wet.box); });
+  return best_of(calls, [threads] { wet.neighbors.rebuild(wet.p, wet.box, threads); });
 }
 
-/// The best time of `calls` list rebuilds of the wedge cloud.
-double AB_SIDE(rebuild_wedge)(int calls) {
+/// The best time of `calls` list rebuilds of the wedge cloud on `threads` threads.
+double AB_SIDE(rebuild_wedge)(int calls, int threads) {
   static WedgeCloud cloud;
-  return best_of(calls, [] { cloud.neighbors.rebuild(cloud.p, cloud.wedge); });
+  return best_of(calls, [threads] { cloud.neighbors.rebuild(cloud.p, cloud.wedge, threads); });
 }
 
 /// Seconds for `steps` steps of the wet bed on `threads` threads (1 or 2; one scene each per

@@ -507,12 +507,12 @@ private:
 #pragma omp parallel num_threads(nt)
 #endif
     detail::each_share(nt, [&](int t) {
-      auto& out = parts_[std::size_t(t)];
+      auto& out = parts_[std::size_t(t)].list;
       out.clear();
       scan(first_cell(cells, t, nt), first_cell(cells, t + 1, nt), out);
     });
     for (const auto& part : parts_)
-      candidates_.insert(candidates_.end(), part.begin(), part.end());
+      candidates_.insert(candidates_.end(), part.list.begin(), part.list.end());
   }
 
   /// The first cell of thread t's share: where the binned particles before it reach t/nt of all.
@@ -711,7 +711,13 @@ private:
   std::vector<std::uint8_t> group_; ///< order_touching_first: each pair's group
   detail::CellGrid<T> grid_;
   std::vector<PairCandidate> candidates_;
-  std::vector<std::vector<PairCandidate>> parts_; // per-thread candidates of a threaded search
+  /// A thread's candidates in a threaded search, on a cache line of its own: side by side, the
+  /// two vectors' end pointers, moved at every push, shared a line, and the threaded search was
+  /// slower than one thread.
+  struct alignas(64) Part {
+    std::vector<PairCandidate> list;
+  };
+  std::vector<Part> parts_;
   std::vector<Vec3<T>> reference_;
   std::vector<std::size_t> head_, next_;
   std::vector<char> matched_;
