@@ -15,7 +15,7 @@
 //   ab rebuild [threads [threads_b]]
 //                        NeighborList::rebuild of the bed with wet_friction's history (60
 //                        blocks of 5 calls, the best call per block), then that of a 30 deg
-//                        wedge of 3,800 spheres (the quick split-bottom demo's size)
+//                        wedge of 4,014 spheres (the quick split-bottom demo's size)
 //   ab step_shuffled [threads [threads_b]]
 //                        the same scene with storage in a random order (never sorted)
 

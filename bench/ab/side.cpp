@@ -51,7 +51,7 @@ struct StepBed {
 };
 
 /// A 30 deg wedge of the split-bottom cell at the quick demo's size (radii 14.7-110 mm, 12 mm
-/// deep, about 3,800 spheres on a jittered cubic lattice of 2.1 mm, radii as the bed's): what the
+/// deep, 4,014 spheres on a jittered cubic lattice of 2.1 mm, radii as the bed's): what the
 /// wedge's rebuild searches, with its rotated images across the seam.
 struct WedgeCloud {
   WetFriction model = make_model<WetFriction>();
