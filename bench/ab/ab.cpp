@@ -9,7 +9,8 @@
 // right after the other side's runs on caches the other side filled.
 //
 //   ab kernel            BM_ContactKernel's three compositions, one thread (120 blocks of 15
-//                        calls each, the best call per block)
+//                        calls each, the best call per block), then wet_friction on the
+//                        wedge cloud of `ab rebuild`
 //   ab step [threads]    BM_Step/wet_friction's scene (blocks of 20 steps; threads 1 or 2)
 //   ab step 1 2          one thread (side a) against two (side b) of the same tree
 //   ab rebuild [threads [threads_b]]
@@ -66,8 +67,9 @@ template <class A, class B> void compare(const char* name, int blocks, double pe
 int main(int argc, char** argv) {
   const char* mode = argc > 1 ? argv[1] : "kernel";
   if (std::strcmp(mode, "kernel") == 0) {
-    const char* names[3] = {"kernel dry", "kernel dry_friction", "kernel wet_friction"};
-    for (int w = 0; w < 3; ++w)
+    const char* names[4] = {"kernel dry", "kernel dry_friction", "kernel wet_friction",
+                            "kernel wedge wet"};
+    for (int w = 0; w < 4; ++w)
       compare(
           names[w], 120, 1.0, [w] { return kernel_a(w, 15); }, [w] { return kernel_b(w, 15); });
     return 0;

@@ -74,11 +74,19 @@ struct WedgeCloud {
         }
     neighbors.rebuild(p, wedge);
   }
+  /// KernelScene::evaluate on the wedge: forces reset, then one evaluate_pairs.
+  void evaluate() {
+    p.reset_forces(gravity, 1, WetFriction::rotation);
+    sink.clear();
+    wetdem::evaluate_pairs(model, p, neighbors.pairs(), wedge, time_step(), sink);
+  }
+  wetdem::ContactEvents<T> sink;
 };
 
 } // namespace
 
-/// The best time of `calls` kernel evaluations: which = 0 dry, 1 dry_friction, 2 wet_friction.
+/// The best time of `calls` kernel evaluations: which = 0 dry, 1 dry_friction, 2 wet_friction
+/// (the bed), 3 wet_friction on the wedge cloud (its pairs across the seam included).
 double AB_SIDE(kernel)(int which, int calls) {
   static KernelScene<Dry> dry(settled_bed());
   static KernelScene<DryFriction> friction(settled_bed());
@@ -87,6 +95,10 @@ double AB_SIDE(kernel)(int which, int calls) {
     return best_of(calls, [] { dry.evaluate(); });
   if (which == 1)
     return best_of(calls, [] { friction.evaluate(); });
+  if (which == 3) {
+    static WedgeCloud cloud;
+    return best_of(calls, [] { cloud.evaluate(); });
+  }
   return best_of(calls, [] { wet.evaluate(); });
 }
 
