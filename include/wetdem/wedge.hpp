@@ -11,6 +11,8 @@
 /// image_vector, from_image_vector, nearest_image, and either wrap(Particles&) (translations:
 /// history unchanged) or, with `static constexpr bool rotates = true`, wrap(Particles&,
 /// std::vector<std::int8_t>& turned) plus rotation(turn), which says how each particle turned.
+/// A domain without `uses_ghosts` (a Box) must have translations for images: the cell search
+/// moves partners by image_position(code, 0).
 
 #include <cmath>
 #include <vector>
