@@ -11,9 +11,12 @@
 #include <cstdio>
 #include <random>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <wetdem/wetdem.hpp>
+
+#include "random_order.hpp"
 
 namespace wetdem_bench {
 
@@ -297,30 +300,67 @@ template <class Sim> void load_bed(Sim& sim, const Bed& bed) {
 template <class Model>
 using SinkOf = std::conditional_t<Model::can_bond, wetdem::ContactEvents<T>, wetdem::NoEvents>;
 
-/// The contact kernel's scene: the bed's spheres and their pair list (no floor, no driver).
+/// The contact kernel's scene: spheres in a domain and their pair list (no walls, no driver).
 /// evaluate() is what BM_ContactKernel times: the forces reset, then one evaluate_pairs on one
 /// thread. Construction warms it up with three evaluations: bridges form on every touching pair
 /// (formation volume 20 nl), friction springs get their first elongation, and the data is in
 /// cache as in a running simulation.
-template <class Model> struct KernelScene {
+template <class Model, class Domain = wetdem::Box<T>> struct KernelScene {
   Model model = make_model<Model>();
-  wetdem::Box<T> box;
+  Domain domain;
   wetdem::Particles<T> p;
-  wetdem::NeighborList<Model, wetdem::Box<T>> neighbors{skin, model.reach()};
+  wetdem::NeighborList<Model, Domain> neighbors{skin, model.reach()};
   SinkOf<Model> sink;
 
-  explicit KernelScene(const Bed& bed) : box(bed.box()) {
-    load_particles(p, bed);
-    neighbors.rebuild(p, box);
+  KernelScene(wetdem::Particles<T> particles, const Domain& d)
+      : domain(d), p(std::move(particles)) {
+    neighbors.rebuild(p, domain);
     for (int k = 0; k < 3; ++k)
       evaluate();
   }
+  /// The bed's spheres in its periodic box.
+  explicit KernelScene(const Bed& bed) : KernelScene(particles_of(bed), bed.box()) {}
+
   void evaluate() {
     p.reset_forces(gravity, 1, Model::rotation);
     sink.clear();
-    wetdem::evaluate_pairs(model, p, neighbors.pairs(), box, time_step(), sink);
+    wetdem::evaluate_pairs(model, p, neighbors.pairs(), domain, time_step(), sink);
+  }
+
+private:
+  static wetdem::Particles<T> particles_of(const Bed& bed) {
+    wetdem::Particles<T> p;
+    load_particles(p, bed);
+    return p;
   }
 };
+
+/// The 30 deg wedge of the split-bottom cell at the quick demo's size (radii 14.7-110 mm, 12 mm
+/// deep).
+inline wetdem::Wedge<T> quick_wedge() {
+  return wetdem::Wedge<T>(wetdem::pi<T> / 6);
+}
+
+/// The quick wedge filled with 4,014 spheres on a jittered cubic lattice of 2.1 mm (radii as the
+/// bed's, seeded): what the wedge's rebuild searches and its kernel evaluates, with the rotated
+/// images across the seam.
+inline wetdem::Particles<T> wedge_cloud() {
+  const wetdem::Wedge<T> wedge = quick_wedge();
+  wetdem::Particles<T> p;
+  std::mt19937_64 rng(11u);
+  const T a = 2.1e-3, r_in = 14.7e-3, r_out = 110e-3, depth = 12e-3;
+  for (T z = a / 2; z < depth; z += a)
+    for (T y = a / 2; y < r_out; y += a)
+      for (T x = a / 2; x < r_out; x += a) {
+        const T rho = std::hypot(x, y), phi = std::atan2(y, x);
+        if (rho < r_in + a / 2 || rho > r_out - a / 2 || phi > wedge.angle() - a / (2 * rho))
+          continue;
+        const Vec3<T> at(x + 0.1 * a * (uniform01(rng) - 0.5), y + 0.1 * a * (uniform01(rng) - 0.5),
+                         z);
+        p.add(at, r_min * (1 + uniform01(rng)), density);
+      }
+  return p;
+}
 
 /// Steps between loading the bed and the timing of a step benchmark (lists built, bridges formed).
 inline constexpr int warmup_steps = 5;
@@ -351,6 +391,25 @@ template <class Sim> void load_liquid(Sim& sim) {
                                    sim.domain(), sim.liquid(), film_volume, 7u);
     sim.invalidate();
   }
+}
+
+/// Storage order of the particles during a step benchmark.
+enum class Layout {
+  as_built,       ///< the bed's own order (its lattice, layer by layer: already local)
+  shuffled,       ///< a random permutation (what a long run without sorting drifts towards)
+  shuffled_sorted ///< the same permutation, then Simulation::Params::sort_every = 1
+};
+
+/// A step benchmark's simulation, ready to time: the bed and its floor loaded, storage in
+/// `layout`'s order, the films put on (wet compositions), warmed up.
+template <class Sim> Sim step_scene(const Bed& bed, int threads, Layout layout) {
+  Sim sim = make_bed_sim<Sim>(bed, threads, layout == Layout::shuffled_sorted ? 1 : 0);
+  load_bed(sim, bed);
+  if (layout != Layout::as_built)
+    sim.reorder(random_order(bed.size(), 5));
+  load_liquid(sim);
+  sim.run(warmup_steps);
+  return sim;
 }
 
 } // namespace wetdem_bench

@@ -103,7 +103,7 @@ template <class Model> void BM_ContactKernel(benchmark::State& state) {
   KernelScene<Model> scene(settled_bed());
   const auto& p = scene.p;
   const auto& list = scene.neighbors.pairs();
-  const std::size_t touching = touching_pairs(p, list, scene.box);
+  const std::size_t touching = touching_pairs(p, list, scene.domain);
   if (Model::can_bond && bonded_pairs<Model>(list) < touching) {
     state.SkipWithError("bridges missing on touching pairs after warm-up");
     return;
@@ -276,13 +276,6 @@ void step_counters(benchmark::State& state, double cpu, const std::vector<Vec3<T
   per_item_ns(state, "ns_per_contact", cpu, double(pair_contacts + floor_contacts));
 }
 
-/// Storage order of the particles during a step benchmark.
-enum class Layout {
-  as_built,       ///< the bed's own order (its lattice, layer by layer: already local)
-  shuffled,       ///< a random permutation (what a long run without sorting drifts towards)
-  shuffled_sorted ///< the same permutation, then Simulation::Params::sort_every = 1
-};
-
 /// Positions indexed by particle id (storage order may change during a run).
 std::vector<Vec3<T>> positions_by_id(const Particles<T>& p) {
   std::vector<Vec3<T>> x(p.size());
@@ -297,13 +290,7 @@ std::vector<Vec3<T>> positions_by_id(const Particles<T>& p) {
 template <class Sim>
 void BM_Step(benchmark::State& state, int threads, Layout layout = Layout::as_built,
              bool large = false) {
-  const Bed& bed = large ? large_bed() : settled_bed();
-  Sim sim = make_bed_sim<Sim>(bed, threads, layout == Layout::shuffled_sorted ? 1 : 0);
-  load_bed(sim, bed);
-  if (layout != Layout::as_built)
-    sim.reorder(wetdem_bench::random_order(bed.size(), 5));
-  load_liquid(sim);
-  sim.run(warmup_steps);
+  Sim sim = step_scene<Sim>(large ? large_bed() : settled_bed(), threads, layout);
   const std::vector<Vec3<T>> start = positions_by_id(sim.particles());
   const std::size_t rebuilds = sim.neighbors().rebuilds();
   const std::size_t pair_contacts =

@@ -11,11 +11,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <random>
 #include <type_traits>
 
 #include "bench_scene.hpp"
-#include "random_order.hpp"
 
 namespace {
 
@@ -38,50 +36,14 @@ template <class F> double best_of(int calls, const F& f) {
 
 /// BM_Step/wet_friction's scene: the bed with its floor and liquid migration, films of 50 nl;
 /// shuffled: storage in BM_Step/wet_friction_shuffled's random order, never sorted.
-struct StepBed {
-  using Sim = BedSim<WetFriction, wetdem::LiquidMigration<T>>;
-  Sim sim;
-  StepBed(int threads, bool shuffled) : sim(make_bed_sim<Sim>(settled_bed(), threads, 0)) {
-    load_bed(sim, settled_bed());
-    if (shuffled)
-      sim.reorder(random_order(settled_bed().size(), 5));
-    load_liquid(sim);
-    sim.run(warmup_steps);
-  }
-};
+using StepSim = BedSim<WetFriction, wetdem::LiquidMigration<T>>;
+StepSim step_bed(int threads, bool shuffled) {
+  return step_scene<StepSim>(settled_bed(), threads,
+                             shuffled ? Layout::shuffled : Layout::as_built);
+}
 
-/// A 30 deg wedge of the split-bottom cell at the quick demo's size (radii 14.7-110 mm, 12 mm
-/// deep, 4,014 spheres on a jittered cubic lattice of 2.1 mm, radii as the bed's): what the
-/// wedge's rebuild searches, with its rotated images across the seam.
-struct WedgeCloud {
-  WetFriction model = make_model<WetFriction>();
-  wetdem::Wedge<T> wedge{wetdem::pi<T> / 6};
-  wetdem::Particles<T> p;
-  wetdem::NeighborList<WetFriction, wetdem::Wedge<T>> neighbors{skin, model.reach()};
-
-  WedgeCloud() {
-    std::mt19937_64 rng(11u);
-    const T a = 2.1e-3, r_in = 14.7e-3, r_out = 110e-3, depth = 12e-3;
-    for (T z = a / 2; z < depth; z += a)
-      for (T y = a / 2; y < r_out; y += a)
-        for (T x = a / 2; x < r_out; x += a) {
-          const T rho = std::hypot(x, y), phi = std::atan2(y, x);
-          if (rho < r_in + a / 2 || rho > r_out - a / 2 || phi > wedge.angle() - a / (2 * rho))
-            continue;
-          const Vec3<T> at(x + 0.1 * a * (uniform01(rng) - 0.5),
-                           y + 0.1 * a * (uniform01(rng) - 0.5), z);
-          p.add(at, r_min * (1 + uniform01(rng)), density);
-        }
-    neighbors.rebuild(p, wedge);
-  }
-  /// KernelScene::evaluate on the wedge: forces reset, then one evaluate_pairs.
-  void evaluate() {
-    p.reset_forces(gravity, 1, WetFriction::rotation);
-    sink.clear();
-    wetdem::evaluate_pairs(model, p, neighbors.pairs(), wedge, time_step(), sink);
-  }
-  wetdem::ContactEvents<T> sink;
-};
+/// The wet kernel on the wedge cloud (bench_scene.hpp: 4,014 spheres in the quick demo's wedge).
+using WedgeScene = KernelScene<WetFriction, wetdem::Wedge<T>>;
 
 } // namespace
 
@@ -96,7 +58,7 @@ double AB_SIDE(kernel)(int which, int calls) {
   if (which == 1)
     return best_of(calls, [] { friction.evaluate(); });
   if (which == 3) {
-    static WedgeCloud cloud;
+    static WedgeScene cloud(wedge_cloud(), quick_wedge());
     return best_of(calls, [] { cloud.evaluate(); });
   }
   return best_of(calls, [] { wet.evaluate(); });
@@ -106,21 +68,22 @@ double AB_SIDE(kernel)(int which, int calls) {
 /// `threads` threads: the cell search, the history's carry-over and the touching-first order.
 double AB_SIDE(rebuild)(int calls, int threads) {
   static KernelScene<WetFriction> wet(settled_bed());
-  return best_of(calls, [threads] { wet.neighbors.rebuild(wet.p, wet.box, threads); });
+  return best_of(calls, [threads] { wet.neighbors.rebuild(wet.p, wet.domain, threads); });
 }
 
 /// The best time of `calls` list rebuilds of the wedge cloud on `threads` threads.
 double AB_SIDE(rebuild_wedge)(int calls, int threads) {
-  static WedgeCloud cloud;
-  return best_of(calls, [threads] { cloud.neighbors.rebuild(cloud.p, cloud.wedge, threads); });
+  static WedgeScene cloud(wedge_cloud(), quick_wedge());
+  return best_of(calls, [threads] { cloud.neighbors.rebuild(cloud.p, cloud.domain, threads); });
 }
 
 /// Seconds for `steps` steps of the wet bed on `threads` threads (1 or 2; one scene each per
 /// storage order, kept from call to call, so both sides run the same physics step for step).
 double AB_SIDE(step)(int threads, int steps, bool shuffled) {
-  static StepBed one(1, false), two(2, false), one_shuffled(1, true), two_shuffled(2, true);
-  StepBed& bed = shuffled ? (threads == 1 ? one_shuffled : two_shuffled) : threads == 1 ? one : two;
+  static StepSim one = step_bed(1, false), two = step_bed(2, false),
+                 one_shuffled = step_bed(1, true), two_shuffled = step_bed(2, true);
+  StepSim& sim = shuffled ? (threads == 1 ? one_shuffled : two_shuffled) : threads == 1 ? one : two;
   const auto t0 = std::chrono::steady_clock::now();
-  bed.sim.run(std::uint64_t(steps));
+  sim.run(std::uint64_t(steps));
   return seconds_since(t0);
 }
