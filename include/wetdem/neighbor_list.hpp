@@ -52,6 +52,18 @@ template <class State> struct PairList {
     image.clear();
     state.clear();
   }
+  void resize(std::size_t n) {
+    i.resize(n);
+    j.resize(n);
+    image.resize(n);
+    state.resize(n);
+  }
+  void set(std::size_t k, Index a, Index b, ImageCode c, const State& s) {
+    i[k] = a;
+    j[k] = b;
+    image[k] = c;
+    state[k] = s;
+  }
   void push(Index a, Index b, ImageCode c, const State& s) {
     i.push_back(a);
     j.push_back(b);
@@ -245,7 +257,7 @@ public:
         pair_cells(dom, c, run, out);
       });
     }
-    assign_carrying(p, dom, candidates_);
+    assign_carrying(p, dom, candidates_, detail::usable_threads(threads));
     turned_.clear();
     reference_ = p.x;
     ++rebuilds_;
@@ -256,7 +268,7 @@ public:
   /// unique unordered pairs; their orientation is normalised to id[i] < id[j] here.
   void assign(const Particles<T>& p, const Domain& dom, const std::vector<PairCandidate>& cand) {
     turned_.clear();
-    assign_carrying(p, dom, cand);
+    assign_carrying(p, dom, cand, 1);
   }
 
   /// How each particle turned in the last wrap of a rotating domain (-1, 0, +1 per particle;
@@ -291,42 +303,39 @@ public:
   }
 
 private:
+  /// The new list: the candidates, each with the history of its old entry if it had one, then
+  /// the bonded old entries no candidate matched, written in touching-first order. With nt > 1
+  /// threads the candidates must be unique (pair and image), as the cell search's are: each then
+  /// matches its old entry alone, so the list is the same for any thread count.
   void assign_carrying(const Particles<T>& p, const Domain& dom,
-                       const std::vector<PairCandidate>& cand) {
+                       const std::vector<PairCandidate>& cand, int nt) {
     old_.swap(list_);
-    list_.clear();
     incidence_valid_ = false;
-    if constexpr (Model::stateless) {
-      for (const auto& c : cand)
-        push_oriented(p, dom, c, state_type{});
-    } else {
+    kept_.clear();
+    if constexpr (!Model::stateless) {
       index_old(p.size());
       // Two passes, so that an entry seen through the same image is never taken by another image
       // of the same pair first: exact matches, then any remaining entry of the pair.
-      source_.assign(cand.size(), none_);
-      for (int pass = 0; pass < 2; ++pass)
-        for (std::size_t q = 0; q < cand.size(); ++q) {
-          if (source_[q] != none_)
-            continue;
-          const auto& c = cand[q];
-          const bool flip = p.id[c.i] > p.id[c.j];
-          const Index a = flip ? c.j : c.i, b = flip ? c.i : c.j;
-          source_[q] = find_old(dom, a, b, flip ? dom.inverse(c.image) : c.image, pass == 1);
+      source_.resize(cand.size());
+      detail::for_shares(cand.size(), nt, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t q = begin; q < end; ++q) {
+          const PairCandidate o = oriented(p, dom, cand[q]);
+          source_[q] = find_old(dom, o.i, o.j, o.image, false);
         }
-      for (std::size_t q = 0; q < cand.size(); ++q) {
-        const auto& c = cand[q];
-        const Index a = p.id[c.i] > p.id[c.j] ? c.j : c.i;
-        push_oriented(p, dom, c,
-                      source_[q] == none_ ? state_type{} : turn(dom, a, old_.state[source_[q]]));
-      }
+      });
+      for (std::size_t q = 0; q < cand.size(); ++q)
+        if (source_[q] == none_) {
+          const PairCandidate o = oriented(p, dom, cand[q]);
+          source_[q] = find_old(dom, o.i, o.j, o.image, true);
+        }
       for (std::size_t k = 0; k < old_.size(); ++k)
         if (!matched_[k] && Model::bonded(old_.state[k]))
-          list_.push(old_.i[k], old_.j[k], kept_image(p, dom, k),
-                     turn(dom, old_.i[k], old_.state[k]));
+          kept_.push_back({k, kept_image(p, dom, k)});
     }
-    old_.clear();
     last_turned_ = turned_;
-    order_touching_first(p, dom);
+    write_touching_first(p, dom, cand, nt);
+    // old_ keeps its entries (overwritten at the next rebuild), so that resizing it then does
+    // not clear memory first.
   }
 
   /// Whether a particle of [begin, end) is farther than sqrt(limit2) from its position at the
@@ -339,47 +348,89 @@ private:
     return false;
   }
 
-  /// Within each run of touch_chunk consecutive slots, the pairs that touch (or that a law holds
-  /// across a gap) move ahead of the others, each group in its own order. The pair kernels take
-  /// four slots at a time, and a block of four where none touches costs next to nothing, so most
-  /// of the pairs that only the skin brought in then cost nothing; the runs are short enough to
-  /// keep the cell order's locality. In a rotating domain the pairs seen across the seam go to
-  /// the end of each run of seam_run slots (touching first again): a block holding one of them
-  /// runs on the one-pair path, and spread through the list they sent a tenth of the
-  /// split-bottom wedge's eight-pair blocks there. Depends only on positions, radii, history,
-  /// images and the list's own order, never on storage order or thread count.
-  void order_touching_first(const Particles<T>& p, const Domain& dom) {
-    const std::size_t n = list_.size();
+  /// Writes the new list (entry e < cand.size(): candidate e; after them the kept bonded old
+  /// entries) so that within each run of touch_chunk consecutive slots the pairs that touch (or
+  /// that a law holds across a gap) come ahead of the others, each group in its own order. The
+  /// pair kernels take four or eight slots at a time, and a block where none touches costs next
+  /// to nothing, so most of the pairs that only the skin brought in then cost nothing; the runs
+  /// are short enough to keep the cell order's locality. In a rotating domain the pairs seen
+  /// across the seam go to the end of each run of seam_run slots (touching first again): a block
+  /// holding one of them runs on the one-pair path, and spread through the list they sent a
+  /// tenth of the split-bottom wedge's eight-pair blocks there. Depends only on positions, radii,
+  /// history, images and the candidates' order, never on storage order or thread count.
+  void write_touching_first(const Particles<T>& p, const Domain& dom,
+                            const std::vector<PairCandidate>& cand, int nt) {
+    const std::size_t n = cand.size() + kept_.size();
     group_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const Vec3<T> d = dom.image_position(list_.image[k], p.x[list_.j[k]]) - p.x[list_.i[k]];
-      const T act = p.r[list_.i[k]] + p.r[list_.j[k]] + reach_;
-      const bool touching = d.squaredNorm() < act * act || Model::bonded(list_.state[k]);
-      bool seam = false;
-      if constexpr (detail::rotating_domain<Domain>::value)
-        seam = list_.image[k] != Domain::identity;
-      group_[k] = std::uint8_t(2 * int(seam) + int(!touching));
-    }
-    old_.swap(list_);
-    list_.clear();
+    list_.resize(n);
+    // Run r's entries go to its own slots, so threads can take runs apart.
+    detail::for_shares((n + seam_run - 1) / seam_run, nt, [&](std::size_t r0, std::size_t r1) {
+      for (std::size_t e = r0 * seam_run; e < std::min(n, r1 * seam_run); ++e)
+        group_[e] = group_of(p, dom, cand, e);
+      for (std::size_t r = r0 * seam_run; r < std::min(n, r1 * seam_run); r += seam_run)
+        write_run(p, dom, cand, r, std::min(n, r + seam_run));
+    });
+  }
+
+  /// Writes entries [r, run_end) (one run of seam_run slots) to the same slots of the list.
+  void write_run(const Particles<T>& p, const Domain& dom, const std::vector<PairCandidate>& cand,
+                 std::size_t r, std::size_t run_end) {
+    std::size_t out = r;
     auto take = [&](std::size_t from, std::size_t to, int g) {
-      for (std::size_t k = from; k < to; ++k)
-        if (group_[k] == g)
-          list_.push(old_.i[k], old_.j[k], old_.image[k], old_.state[k]);
+      for (std::size_t e = from; e < to; ++e)
+        if (group_[e] == g)
+          set_entry(p, dom, cand, e, out++);
     };
-    for (std::size_t r = 0; r < n; r += seam_run) {
-      const std::size_t run_end = std::min(n, r + seam_run);
-      for (std::size_t c = r; c < run_end; c += touch_chunk) {
-        const std::size_t end = std::min(run_end, c + touch_chunk);
-        take(c, end, 0);
-        take(c, end, 1);
-      }
-      if constexpr (detail::rotating_domain<Domain>::value) {
-        take(r, run_end, 2);
-        take(r, run_end, 3);
-      }
+    for (std::size_t c = r; c < run_end; c += touch_chunk) {
+      const std::size_t end = std::min(run_end, c + touch_chunk);
+      take(c, end, 0);
+      take(c, end, 1);
     }
-    old_.clear();
+    if constexpr (detail::rotating_domain<Domain>::value) {
+      take(r, run_end, 2);
+      take(r, run_end, 3);
+    }
+  }
+
+  /// Entry e's group: 0 touching, 1 not touching, 2 and 3 the same across a rotating seam.
+  std::uint8_t group_of(const Particles<T>& p, const Domain& dom,
+                        const std::vector<PairCandidate>& cand, std::size_t e) const {
+    PairCandidate o;
+    bool bonded = true;
+    if (e < cand.size()) {
+      o = oriented(p, dom, cand[e]);
+      if constexpr (Model::stateless)
+        bonded = false;
+      else
+        bonded = source_[e] != none_ && Model::bonded(old_.state[source_[e]]);
+    } else {
+      const Kept& k = kept_[e - cand.size()];
+      o = {old_.i[k.entry], old_.j[k.entry], k.image};
+    }
+    const Vec3<T> d = dom.image_position(o.image, p.x[o.j]) - p.x[o.i];
+    const T act = p.r[o.i] + p.r[o.j] + reach_;
+    const bool touching = bonded || d.squaredNorm() < act * act;
+    bool seam = false;
+    if constexpr (detail::rotating_domain<Domain>::value)
+      seam = o.image != Domain::identity;
+    return std::uint8_t(2 * int(seam) + int(!touching));
+  }
+
+  /// Writes entry e (as in write_touching_first) with its carried history to list slot `to`.
+  void set_entry(const Particles<T>& p, const Domain& dom, const std::vector<PairCandidate>& cand,
+                 std::size_t e, std::size_t to) {
+    if (e >= cand.size()) {
+      const Kept& k = kept_[e - cand.size()];
+      list_.set(to, old_.i[k.entry], old_.j[k.entry], k.image,
+                turn(dom, old_.i[k.entry], old_.state[k.entry]));
+      return;
+    }
+    const PairCandidate o = oriented(p, dom, cand[e]);
+    state_type s{};
+    if constexpr (!Model::stateless)
+      if (source_[e] != none_)
+        s = turn(dom, o.i, old_.state[source_[e]]);
+    list_.set(to, o.i, o.j, o.image, s);
   }
 
   /// The image code of old entry k after this rebuild's wrap: a rotating domain turned i by t_i
@@ -423,12 +474,11 @@ private:
     return s;
   }
 
-  void push_oriented(const Particles<T>& p, const Domain& dom, const PairCandidate& c,
-                     const state_type& s) {
+  /// The candidate as listed: id[i] < id[j], the image that of j seen from i.
+  static PairCandidate oriented(const Particles<T>& p, const Domain& dom, const PairCandidate& c) {
     if (p.id[c.i] < p.id[c.j])
-      list_.push(c.i, c.j, c.image, s);
-    else
-      list_.push(c.j, c.i, dom.inverse(c.image), s);
+      return c;
+    return {c.j, c.i, dom.inverse(c.image)};
   }
 
   void index_old(std::size_t n) {
@@ -444,10 +494,12 @@ private:
   /// The unmatched old entry of pair (a, b) seen through `image` (or, if `any_image`, through
   /// any image: the image changes when a wrap moves a particle), marked matched; none_ if there is
   /// none. Matching each old entry once keeps a pair listed through two images (possible in very
-  /// narrow wedges) from sharing, and so duplicating, one history.
+  /// narrow wedges) from sharing, and so duplicating, one history. Without `any_image` only the
+  /// entry of the same pair and image is read and marked, which lets threads match unique
+  /// candidates side by side.
   std::size_t find_old(const Domain& dom, Index a, Index b, ImageCode image, bool any_image) {
     for (std::size_t k = head_[a]; k != none_; k = next_[k])
-      if (old_.j[k] == b && !matched_[k] && (any_image || moved_image(dom, k) == image)) {
+      if (old_.j[k] == b && (any_image || moved_image(dom, k) == image) && !matched_[k]) {
         matched_[k] = 1;
         return k;
       }
@@ -708,7 +760,13 @@ private:
   std::vector<T> slot_x_, slot_y_, slot_z_, slot_r_; ///< sort_items: by grid slot
   std::vector<Index> slot_src_;                      ///< a ghost search's particle per slot
   list_type list_, old_;
-  std::vector<std::uint8_t> group_; ///< order_touching_first: each pair's group
+  std::vector<std::uint8_t> group_; ///< write_touching_first: each entry's group
+  /// A bonded old entry that no candidate matched (kept in the list) and its image now.
+  struct Kept {
+    std::size_t entry;
+    ImageCode image;
+  };
+  std::vector<Kept> kept_;
   detail::CellGrid<T> grid_;
   std::vector<PairCandidate> candidates_;
   /// A thread's candidates in a threaded search, on a cache line of its own: side by side, the

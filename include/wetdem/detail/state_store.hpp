@@ -14,6 +14,7 @@ public:
   const S& operator[](std::size_t k) const { return v_[k]; }
   void clear() { v_.clear(); }
   void reserve(std::size_t n) { v_.reserve(n); }
+  void resize(std::size_t n) { v_.resize(n); }
   void push_back(const S& s) { v_.push_back(s); }
   void swap(StateStore& o) { v_.swap(o.v_); }
   std::size_t bytes() const { return v_.size() * sizeof(S); }
@@ -28,6 +29,7 @@ public:
   const S& operator[](std::size_t) const { return s_; }
   void clear() {}
   void reserve(std::size_t) {}
+  void resize(std::size_t) {}
   void push_back(const S&) {}
   void swap(StateStore&) {}
   std::size_t bytes() const { return 0; }
