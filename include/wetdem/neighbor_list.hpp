@@ -407,9 +407,12 @@ private:
       const Kept& k = kept_[e - cand.size()];
       o = {old_.i[k.entry], old_.j[k.entry], k.image};
     }
-    const Vec3<T> d = dom.image_position(o.image, p.x[o.j]) - p.x[o.i];
-    const T act = p.r[o.i] + p.r[o.j] + reach_;
-    const bool touching = bonded || d.squaredNorm() < act * act;
+    bool touching = bonded; // a bond counts as touching: no distance needed (most wet pairs)
+    if (!touching) {
+      const Vec3<T> d = dom.image_position(o.image, p.x[o.j]) - p.x[o.i];
+      const T act = p.r[o.i] + p.r[o.j] + reach_;
+      touching = d.squaredNorm() < act * act;
+    }
     bool seam = false;
     if constexpr (detail::rotating_domain<Domain>::value)
       seam = o.image != Domain::identity;
