@@ -117,6 +117,7 @@ struct PairIncidence {
       detail::invalid("bounds.size()", bounds.size(),
                       "threads + 1 entries, rising from 0 to the list's size");
     bounds_ = std::move(bounds);
+    split_id_ = next_split_id();
     const std::size_t np = start.size() - 1, nt = bounds_.size() - 1;
     auto share_of = [&](std::size_t k) {
       std::size_t t = 0;
@@ -149,6 +150,9 @@ struct PairIncidence {
       g.erase(std::unique(g.begin(), g.end()), g.end());
     }
   }
+  /// A number no other split() gave, of any incidence: what was derived from this split (the
+  /// threaded kernel's copies of the ghosts' pairs) is still valid while it is the same.
+  std::size_t split_id() const { return split_id_; }
   /// Whether split() was called for `threads` threads since the last build.
   bool split_for(int threads) const { return bounds_.size() == std::size_t(threads) + 1; }
   const std::vector<std::size_t>& bounds() const { return bounds_; }
@@ -165,6 +169,11 @@ struct PairIncidence {
   }
 
 private:
+  static std::size_t next_split_id() {
+    static std::atomic<std::size_t> last{0};
+    return ++last;
+  }
+  mutable std::size_t split_id_ = 0;
   mutable std::vector<std::size_t> bounds_;
   mutable std::vector<std::uint8_t> straddle_, skip_;
   mutable std::vector<std::vector<std::uint32_t>> ghosts_;

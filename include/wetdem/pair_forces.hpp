@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "contact.hpp"
@@ -209,14 +210,21 @@ template <class T, class Sink> struct PairForceBuffers {
 
 namespace detail {
 
-/// The shares' lists of ghosts (PairIncidence::ghosts), one per share: the calling thread's,
-/// taken by the thread that opens the parallel region and shared with its team (so that two
-/// scenes run from two threads of a user's program keep theirs apart).
-template <class State> std::vector<PairList<State>>& ghost_lists(int shares) {
-  static thread_local std::vector<PairList<State>> lists;
-  if (lists.size() < std::size_t(shares))
-    lists.resize(std::size_t(shares));
-  return lists;
+/// The shares' copies of their ghosts (PairIncidence::ghosts), one per share, with the split
+/// they were taken for: the calling thread's, taken by the thread that opens the parallel region
+/// and shared with its team (so that two scenes run from two threads of a user's program keep
+/// theirs apart).
+template <class State> struct GhostCopies {
+  std::vector<PairList<State>> lists;
+  std::vector<std::size_t> split; ///< PairIncidence::split_id of each list's pairs
+};
+template <class State> GhostCopies<State>& ghost_copies(int shares) {
+  static thread_local GhostCopies<State> copies;
+  if (copies.lists.size() < std::size_t(shares)) {
+    copies.lists.resize(std::size_t(shares));
+    copies.split.resize(std::size_t(shares), 0);
+  }
+  return copies;
 }
 
 /// Copies the ghosts of every share with their history as it is now: called before the
@@ -226,17 +234,27 @@ template <class State> std::vector<PairList<State>>& ghost_lists(int shares) {
 /// thread copies them: it wrote their history in the last step, so it reads its own cache
 /// lines, and share t's thread then reads one compact copy instead of the scattered slots from
 /// the other core (two-thread wet step 0.92-0.97 of the time with each thread copying its own).
+/// The pairs themselves (particles and image) change only with the split, and are copied only
+/// then: writing them every step into lines the other core had read cost the dry step 18 us.
 template <class State>
 void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
-                 std::vector<PairList<State>>& lists) {
+                 GhostCopies<State>& copies) {
   each_share(nt, [&](int before) {
-    const int t = before + 1;
-    if (t >= nt)
+    const std::size_t t = std::size_t(before) + 1;
+    if (t >= std::size_t(nt))
       return;
-    PairList<State>& copy = lists[std::size_t(t)];
-    copy.clear();
-    for (const std::uint32_t k : inc.ghosts(t))
-      copy.push(list.i[k], list.j[k], list.image[k], list.state[k]);
+    PairList<State>& copy = copies.lists[t];
+    const std::vector<std::uint32_t>& ghosts = inc.ghosts(int(t));
+    if (copies.split[t] != inc.split_id()) {
+      copy.resize(ghosts.size());
+      for (std::size_t q = 0; q < ghosts.size(); ++q)
+        copy.set(q, list.i[ghosts[q]], list.j[ghosts[q]], list.image[ghosts[q]],
+                 list.state[ghosts[q]]);
+      copies.split[t] = inc.split_id();
+    } else if constexpr (!std::is_empty_v<State>) {
+      for (std::size_t q = 0; q < ghosts.size(); ++q)
+        copy.state[q] = list.state[ghosts[q]];
+    }
   });
 }
 
@@ -250,19 +268,19 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
 template <class State, class T, class Sink, class Prepare, class Run, class Finish>
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
                  int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
-  std::vector<PairList<State>>& ghost_list = ghost_lists<State>(nt);
+  GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nt)
 #endif
   {
     each_share(nt, prepare);
-    copy_ghosts(list, inc, nt, ghost_list);
+    copy_ghosts(list, inc, nt, ghost_copy);
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
     each_share(nt, [&](int t) {
       const double start = wall_seconds();
-      PairList<State>& ghosts = ghost_list[std::size_t(t)];
+      PairList<State>& ghosts = ghost_copy.lists[std::size_t(t)];
       NoEvents dropped;
       if (ghosts.size() > 0)
         run(ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
