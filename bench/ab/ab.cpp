@@ -19,6 +19,9 @@
 //                        wedge of 4,014 spheres (the quick split-bottom demo's size)
 //   ab step_shuffled [threads [threads_b]]
 //                        the same scene with storage in a random order (never sorted)
+//   ab step_dry [threads [threads_b]]
+//                        BM_Step/dry's scene: the bed and its floor, frictionless, no liquid
+//                        (where a second thread gains least: the kernel is fastest)
 
 #include <algorithm>
 #include <cstdio>
@@ -34,6 +37,8 @@ double rebuild_wedge_a(int calls, int threads);
 double rebuild_wedge_b(int calls, int threads);
 double step_a(int threads, int steps, bool shuffled);
 double step_b(int threads, int steps, bool shuffled);
+double step_dry_a(int threads, int steps);
+double step_dry_b(int threads, int steps);
 
 namespace {
 
@@ -99,7 +104,15 @@ int main(int argc, char** argv) {
         [&] { return step_b(tb, steps, shuffled); });
     return 0;
   }
-  std::fprintf(stderr,
-               "usage: ab kernel | ab rebuild | step | step_shuffled [threads_a [threads_b]]\n");
+  if (std::strcmp(mode, "step_dry") == 0) {
+    std::snprintf(name, sizeof name, "step_dry, threads %d / %d", ta, tb);
+    constexpr int steps = 20;
+    compare(
+        name, 100, steps, [&] { return step_dry_a(ta, steps); },
+        [&] { return step_dry_b(tb, steps); });
+    return 0;
+  }
+  std::fprintf(stderr, "usage: ab kernel | ab rebuild | step | step_shuffled | step_dry [threads_a "
+                       "[threads_b]]\n");
   return 2;
 }

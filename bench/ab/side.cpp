@@ -42,6 +42,12 @@ StepSim step_bed(int threads, bool shuffled) {
                              shuffled ? Layout::shuffled : Layout::as_built);
 }
 
+/// BM_Step/dry's scene: the bed with its floor, frictionless, no liquid.
+using DryStepSim = BedSim<Dry>;
+DryStepSim dry_step_bed(int threads) {
+  return step_scene<DryStepSim>(settled_bed(), threads, Layout::as_built);
+}
+
 /// The wet kernel on the wedge cloud (bench_scene.hpp: 4,014 spheres in the quick demo's wedge).
 using WedgeScene = KernelScene<WetFriction, wetdem::Wedge<T>>;
 
@@ -83,6 +89,15 @@ double AB_SIDE(step)(int threads, int steps, bool shuffled) {
   static StepSim one = step_bed(1, false), two = step_bed(2, false),
                  one_shuffled = step_bed(1, true), two_shuffled = step_bed(2, true);
   StepSim& sim = shuffled ? (threads == 1 ? one_shuffled : two_shuffled) : threads == 1 ? one : two;
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.run(std::uint64_t(steps));
+  return seconds_since(t0);
+}
+
+/// Seconds for `steps` steps of the dry bed on `threads` threads (1 or 2; one scene each).
+double AB_SIDE(step_dry)(int threads, int steps) {
+  static DryStepSim one = dry_step_bed(1), two = dry_step_bed(2);
+  DryStepSim& sim = threads == 1 ? one : two;
   const auto t0 = std::chrono::steady_clock::now();
   sim.run(std::uint64_t(steps));
   return seconds_since(t0);
