@@ -35,10 +35,8 @@ double rebuild_a(int calls, int threads);
 double rebuild_b(int calls, int threads);
 double rebuild_wedge_a(int calls, int threads);
 double rebuild_wedge_b(int calls, int threads);
-double step_a(int threads, int steps, bool shuffled);
-double step_b(int threads, int steps, bool shuffled);
-double step_dry_a(int threads, int steps);
-double step_dry_b(int threads, int steps);
+double step_a(int threads, int steps, int scene);
+double step_b(int threads, int steps, int scene);
 
 namespace {
 
@@ -95,23 +93,16 @@ int main(int argc, char** argv) {
         [&] { return rebuild_wedge_b(5, tb); });
     return 0;
   }
-  const bool shuffled = std::strcmp(mode, "step_shuffled") == 0;
-  if (shuffled || std::strcmp(mode, "step") == 0) {
-    std::snprintf(name, sizeof name, "%s, threads %d / %d", mode, ta, tb);
-    constexpr int steps = 20;
-    compare(
-        name, 100, steps, [&] { return step_a(ta, steps, shuffled); },
-        [&] { return step_b(tb, steps, shuffled); });
-    return 0;
-  }
-  if (std::strcmp(mode, "step_dry") == 0) {
-    std::snprintf(name, sizeof name, "step_dry, threads %d / %d", ta, tb);
-    constexpr int steps = 20;
-    compare(
-        name, 100, steps, [&] { return step_dry_a(ta, steps); },
-        [&] { return step_dry_b(tb, steps); });
-    return 0;
-  }
+  const char* scenes[3] = {"step", "step_shuffled", "step_dry"};
+  for (int scene = 0; scene < 3; ++scene)
+    if (std::strcmp(mode, scenes[scene]) == 0) {
+      std::snprintf(name, sizeof name, "%s, threads %d / %d", mode, ta, tb);
+      constexpr int steps = 20;
+      compare(
+          name, 100, steps, [&] { return step_a(ta, steps, scene); },
+          [&] { return step_b(tb, steps, scene); });
+      return 0;
+    }
   std::fprintf(stderr, "usage: ab kernel | ab rebuild | step | step_shuffled | step_dry [threads_a "
                        "[threads_b]]\n");
   return 2;

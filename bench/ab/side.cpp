@@ -83,22 +83,23 @@ double AB_SIDE(rebuild_wedge)(int calls, int threads) {
   return best_of(calls, [threads] { cloud.neighbors.rebuild(cloud.p, cloud.domain, threads); });
 }
 
-/// Seconds for `steps` steps of the wet bed on `threads` threads (1 or 2; one scene each per
-/// storage order, kept from call to call, so both sides run the same physics step for step).
-double AB_SIDE(step)(int threads, int steps, bool shuffled) {
-  static StepSim one = step_bed(1, false), two = step_bed(2, false),
-                 one_shuffled = step_bed(1, true), two_shuffled = step_bed(2, true);
-  StepSim& sim = shuffled ? (threads == 1 ? one_shuffled : two_shuffled) : threads == 1 ? one : two;
+/// Seconds for `steps` steps of one scene (kept from call to call, so both sides run the same
+/// physics step for step).
+template <class Sim> double timed_steps(Sim& sim, int steps) {
   const auto t0 = std::chrono::steady_clock::now();
   sim.run(std::uint64_t(steps));
   return seconds_since(t0);
 }
 
-/// Seconds for `steps` steps of the dry bed on `threads` threads (1 or 2; one scene each).
-double AB_SIDE(step_dry)(int threads, int steps) {
-  static DryStepSim one = dry_step_bed(1), two = dry_step_bed(2);
-  DryStepSim& sim = threads == 1 ? one : two;
-  const auto t0 = std::chrono::steady_clock::now();
-  sim.run(std::uint64_t(steps));
-  return seconds_since(t0);
+/// Seconds for `steps` steps on `threads` threads (1 or 2; one scene each) of the wet bed in its
+/// own storage order (scene 0), shuffled (1), or of the dry bed (2).
+double AB_SIDE(step)(int threads, int steps, int scene) {
+  static StepSim one = step_bed(1, false), two = step_bed(2, false),
+                 one_shuffled = step_bed(1, true), two_shuffled = step_bed(2, true);
+  static DryStepSim dry_one = dry_step_bed(1), dry_two = dry_step_bed(2);
+  if (scene == 2)
+    return timed_steps(threads == 1 ? dry_one : dry_two, steps);
+  if (scene == 1)
+    return timed_steps(threads == 1 ? one_shuffled : two_shuffled, steps);
+  return timed_steps(threads == 1 ? one : two, steps);
 }
