@@ -188,7 +188,7 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
             shares[a].push_back(t);
       }
     auto owned_by = [&](Index a, int t) { return shares[a].size() > 1 && shares[a].back() == t; };
-    std::size_t marked = 0, wrong = 0, ghosts = 0;
+    std::size_t marked = 0, wrong = 0, ghosts = 0, masked = 0;
     for (std::size_t a = 0; a < p.size(); ++a) {
       marked += inc.straddling()[a];
       wrong += inc.straddling()[a] != (shares[a].size() > 1);
@@ -204,7 +204,19 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
           expected.push_back(std::uint32_t(k));
       wrong += inc.ghosts(u) != expected;
       ghosts += expected.size();
+      // The mask is needed exactly across the share's slots with a particle another thread owns.
+      std::size_t lo = bounds[std::size_t(u) + 1], hi = 0;
+      for (std::size_t k = bounds[std::size_t(u)]; k < bounds[std::size_t(u) + 1]; ++k)
+        if (inc.skip(u, false)[pairs.i[k]] || inc.skip(u, false)[pairs.j[k]]) {
+          lo = std::min(lo, k);
+          hi = k + 1;
+        }
+      const auto [first, second] = inc.skipped_slots(u);
+      wrong += hi == 0 ? first != second : (first != lo || second != hi);
+      masked += second - first;
     }
+    CHECK(inc.skipped_slots(threads - 1).first == inc.skipped_slots(threads - 1).second);
+    CHECK(masked > 0);
     CHECK(wrong == 0);
     CHECK(marked > 0);
     CHECK(ghosts > 0);

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "box.hpp"
@@ -128,6 +129,7 @@ struct PairIncidence {
     straddle_.assign(np, 0);
     skip_.assign(2 * nt * np, 0);
     ghosts_.assign(nt, {});
+    skipped_.assign(nt, {pairs, 0});
     for (std::size_t t = 0; t < nt; ++t) // ghosts add to nothing but the thread's own (below)
       std::fill_n(skip_.begin() + std::ptrdiff_t((2 * t + 1) * np), np, std::uint8_t(1));
     for (std::size_t a = 0; a < np; ++a) {
@@ -141,10 +143,17 @@ struct PairIncidence {
       skip_[(2 * last + 1) * np + a] = 0;
       for (std::size_t t = 0; t < nt; ++t)
         skip_[2 * t * np + a] = t != last;
-      for (std::uint32_t q = start[a]; q < start[a + 1]; ++q)
-        if (share_of(entry[q]) != last)
-          ghosts_[last].push_back(entry[q]);
+      for (std::uint32_t q = start[a]; q < start[a + 1]; ++q) {
+        const std::size_t t = share_of(entry[q]);
+        if (t == last)
+          continue;
+        ghosts_[last].push_back(entry[q]);
+        skipped_[t].first = std::min<std::size_t>(skipped_[t].first, entry[q]);
+        skipped_[t].second = std::max<std::size_t>(skipped_[t].second, entry[q] + 1);
+      }
     }
+    for (auto& range : skipped_) // none: an empty range
+      range.first = std::min(range.first, range.second);
     for (auto& g : ghosts_) { // a pair whose two particles both belong to the thread: once
       std::sort(g.begin(), g.end());
       g.erase(std::unique(g.begin(), g.end()), g.end());
@@ -167,6 +176,12 @@ struct PairIncidence {
   const std::uint8_t* skip(int t, bool ghosts) const {
     return skip_.data() + (2 * std::size_t(t) + std::size_t(ghosts)) * (start.size() - 1);
   }
+  /// The slots [first, second) of thread t's own share outside which none of its pairs has a
+  /// particle that skip(t, false) flags (empty for the last share, which owns every straddling
+  /// particle it meets): the kernel needs the mask only there.
+  std::pair<std::size_t, std::size_t> skipped_slots(int t) const {
+    return skipped_[std::size_t(t)];
+  }
 
 private:
   static std::size_t next_split_id() {
@@ -177,6 +192,7 @@ private:
   mutable std::vector<std::size_t> bounds_;
   mutable std::vector<std::uint8_t> straddle_, skip_;
   mutable std::vector<std::vector<std::uint32_t>> ghosts_;
+  mutable std::vector<std::pair<std::size_t, std::size_t>> skipped_;
 };
 
 template <class Model, class Domain = Box<typename Model::scalar>> class NeighborList {
