@@ -129,7 +129,6 @@ struct PairIncidence {
     straddle_.assign(np, 0);
     skip_.assign(2 * nt * np, 0);
     ghosts_.assign(nt, {});
-    skipped_.assign(nt, {pairs, 0});
     for (std::size_t t = 0; t < nt; ++t) // ghosts add to nothing but the thread's own (below)
       std::fill_n(skip_.begin() + std::ptrdiff_t((2 * t + 1) * np), np, std::uint8_t(1));
     for (std::size_t a = 0; a < np; ++a) {
@@ -143,17 +142,10 @@ struct PairIncidence {
       skip_[(2 * last + 1) * np + a] = 0;
       for (std::size_t t = 0; t < nt; ++t)
         skip_[2 * t * np + a] = t != last;
-      for (std::uint32_t q = start[a]; q < start[a + 1]; ++q) {
-        const std::size_t t = share_of(entry[q]);
-        if (t == last)
-          continue;
-        ghosts_[last].push_back(entry[q]);
-        skipped_[t].first = std::min<std::size_t>(skipped_[t].first, entry[q]);
-        skipped_[t].second = std::max<std::size_t>(skipped_[t].second, entry[q] + 1);
-      }
+      for (std::uint32_t q = start[a]; q < start[a + 1]; ++q)
+        if (share_of(entry[q]) != last)
+          ghosts_[last].push_back(entry[q]);
     }
-    for (auto& range : skipped_) // none: an empty range
-      range.first = std::min(range.first, range.second);
     for (auto& g : ghosts_) { // a pair whose two particles both belong to the thread: once
       std::sort(g.begin(), g.end());
       g.erase(std::unique(g.begin(), g.end()), g.end());
@@ -177,10 +169,23 @@ struct PairIncidence {
     return skip_.data() + (2 * std::size_t(t) + std::size_t(ghosts)) * (start.size() - 1);
   }
   /// The slots [first, second) of thread t's own share outside which none of its pairs has a
-  /// particle that skip(t, false) flags (empty for the last share, which owns every straddling
-  /// particle it meets): the kernel needs the mask only there.
+  /// particle that skip(t, false) flags (first == second: none, as for the last share, which
+  /// owns every straddling particle it meets): the kernel needs the mask only there. Such a
+  /// pair is a ghost of the later share that owns the particle, so the range is that of the
+  /// later shares' ghosts within t's share.
   std::pair<std::size_t, std::size_t> skipped_slots(int t) const {
-    return skipped_[std::size_t(t)];
+    const std::size_t begin = bounds_[std::size_t(t)], end = bounds_[std::size_t(t) + 1];
+    std::size_t first = end, second = begin;
+    for (std::size_t u = std::size_t(t) + 1; u < ghosts_.size(); ++u) {
+      const auto& g = ghosts_[u]; // sorted slots
+      const auto lo = std::lower_bound(g.begin(), g.end(), begin);
+      const auto hi = std::lower_bound(lo, g.end(), end);
+      if (lo != hi) {
+        first = std::min<std::size_t>(first, *lo);
+        second = std::max<std::size_t>(second, std::size_t(*(hi - 1)) + 1);
+      }
+    }
+    return first < second ? std::make_pair(first, second) : std::make_pair(begin, begin);
   }
 
 private:
@@ -192,7 +197,6 @@ private:
   mutable std::vector<std::size_t> bounds_;
   mutable std::vector<std::uint8_t> straddle_, skip_;
   mutable std::vector<std::vector<std::uint32_t>> ghosts_;
-  mutable std::vector<std::pair<std::size_t, std::size_t>> skipped_;
 };
 
 template <class Model, class Domain = Box<typename Model::scalar>> class NeighborList {

@@ -258,46 +258,41 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
   });
 }
 
-/// Thread t's own share of the list. With `narrow`, the skip mask only across the slots that
-/// hold pairs of particles it must skip (PairIncidence::skipped_slots), none (run's skip =
-/// nullptr) before and after them: testing the mask costs the normal-only eight-pair loop a
-/// fifth of its time, the tangential ones 3 %, less than the extra calls (two-thread wet step
-/// 1.004-1.023 of the time with it). The slots run in list order, so events and sums are those
-/// of one run.
-template <class State, class Sink, class Run>
-void run_share(PairList<State>& list, const PairIncidence& inc, int t, bool narrow, Sink& events,
-               const Run& run) {
-  const std::size_t begin = inc.bounds()[std::size_t(t)];
-  const std::size_t end = inc.bounds()[std::size_t(t) + 1];
-  if (!narrow) {
-    if (begin < end)
-      run(list, begin, end, events, inc.skip(t, false));
-    return;
-  }
-  const auto [lo, hi] = inc.skipped_slots(t);
-  if (lo >= hi) {
-    if (begin < end)
+/// Thread t's own share of the list, slots [begin, end) (not empty). With Narrow, the skip mask
+/// only across the slots that hold pairs of particles it must skip (PairIncidence::skipped_slots),
+/// none (run's skip = nullptr) before and after them: testing the mask costs the normal-only
+/// eight-pair loop a fifth of its time, the tangential ones 3 %, less than the extra calls
+/// cost them (two-thread wet step 1.004-1.023 of the time). The slots run in list order, so
+/// events and sums are those of one run.
+template <bool Narrow, class State, class Sink, class Run>
+void run_share(PairList<State>& list, const PairIncidence& inc, int t, std::size_t begin,
+               std::size_t end, Sink& events, const Run& run) {
+  if constexpr (!Narrow) {
+    run(list, begin, end, events, inc.skip(t, false));
+  } else {
+    const auto [lo, hi] = inc.skipped_slots(t);
+    if (lo >= hi) {
       run(list, begin, end, events, nullptr);
-    return;
+      return;
+    }
+    if (begin < lo)
+      run(list, begin, lo, events, nullptr);
+    run(list, lo, hi, events, inc.skip(t, false));
+    if (hi < end)
+      run(list, hi, end, events, nullptr);
   }
-  if (begin < lo)
-    run(list, begin, lo, events, nullptr);
-  run(list, lo, hi, events, inc.skip(t, false));
-  if (hi < end)
-    run(list, hi, end, events, nullptr);
 }
 
 /// The threaded kernel's parallel region. Each thread, for its shares t: prepare(t) (the lane
 /// kernel packs its particles) and copy_ghosts (of share t + 1), all before one barrier, so before
 /// any thread writes history; then each share's ghosts (adding only to the straddling particles the
 /// share owns, events dropped) and its own slots (history kept, events to its sink, adding to all
-/// but other shares' straddling particles, run_share with `narrow`), timed for the balance; then,
+/// but other shares' straddling particles, run_share<Narrow>), timed for the balance; then,
 /// after a second barrier, finish(t) (the lane kernel unpacks). run(list, begin, end, events, skip)
 /// evaluates slots of a list, adding to no particle that skip flags (to all where skip is null).
-template <class State, class T, class Sink, class Prepare, class Run, class Finish>
+template <bool Narrow, class State, class T, class Sink, class Prepare, class Run, class Finish>
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
-                 int nt, bool narrow, const Prepare& prepare, const Run& run,
-                 const Finish& finish) {
+                 int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nt)
@@ -316,9 +311,11 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
         run(ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
       Sink& local = b.sinks[std::size_t(t)];
       local.clear();
-      run_share(list, inc, t, narrow, local, run);
-      b.balance.record(t, wall_seconds() - start,
-                       inc.bounds()[std::size_t(t) + 1] - inc.bounds()[std::size_t(t)]);
+      const std::size_t begin = inc.bounds()[std::size_t(t)];
+      const std::size_t end = inc.bounds()[std::size_t(t) + 1];
+      if (begin < end)
+        run_share<Narrow>(list, inc, t, begin, end, local, run);
+      b.balance.record(t, wall_seconds() - start, end - begin);
     });
 #ifdef _OPENMP
 #pragma omp barrier
@@ -338,8 +335,8 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   const std::size_t np = p.size();
   s.resize(np, Model::has_tangential);
   s.set_shifts(box);
-  pair_region(
-      list, inc, b, nt, Model::lanes_normal,
+  pair_region<Model::lanes_normal>(
+      list, inc, b, nt,
       [&](int t) {
         const Share mine = share(np, t, nt);
         s.pack(p, mine.begin, mine.end);
@@ -408,8 +405,8 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
   }
 #endif
   if (!done)
-    detail::pair_region(
-        list, inc, b, nt, false, [](int) {},
+    detail::pair_region<false>(
+        list, inc, b, nt, [](int) {},
         [&](auto& pairs, std::size_t begin, std::size_t end, auto& events,
             const std::uint8_t* skip) {
           detail::pair_range<true>(model, p, pairs, dom, begin, end, dt, events, skip);
