@@ -163,21 +163,28 @@ struct WetTwin {
 
 TEST_CASE("the threaded kernel's split marks the particles threads share and who sums each",
           "[threads]") {
-  // A random packing's list, split for 2, 3 and 7 threads, checked pair by pair against the
-  // bounds (not through the incidence the split itself reads). A particle left to one thread
+  // A random packing's list, split evenly for 2, 3 and 7 threads and unevenly (one split with an
+  // empty share), checked pair by pair against the bounds (not through the incidence the split
+  // itself reads). A particle left to one thread
   // must have every pair in that thread's share (else two threads would add to it at once); a
   // marked one must have pairs in two shares. A marked particle belongs to its last share: that
-  // thread's ghosts are exactly the slots of earlier shares with a particle of its own, and each
-  // thread adds to no particle of another's.
+  // thread's ghosts are exactly the slots of earlier shares with a particle of its own, each
+  // thread adds to no particle of another's, and its mask is needed exactly across the slots of
+  // its share with a particle another thread owns (skipped_slots).
   using Dry = ContactModel<LinearViscoelastic<>>;
   auto [p, box] = random_box(77, 3000, 0.018);
   NeighborList<Dry> list(0.2e-3);
   list.rebuild(p, box);
   const auto& pairs = list.pairs();
   REQUIRE(pairs.size() > 5000);
-  for (int threads : {2, 3, 7}) {
+  const std::size_t n = pairs.size();
+  const std::vector<std::size_t> uneven{0, n / 5, n / 5, 3 * n / 4, n}, two{0, 2 * n / 3, n};
+  for (const auto& split :
+       {detail::ShareBalance().bounds(n, 2), detail::ShareBalance().bounds(n, 3),
+        detail::ShareBalance().bounds(n, 7), uneven, two}) {
+    const int threads = int(split.size()) - 1;
     const PairIncidence& inc = list.incidence(p.size());
-    inc.split(detail::ShareBalance().bounds(pairs.size(), threads)); // even shares
+    inc.split(split);
     REQUIRE(inc.split_for(threads));
     const auto& bounds = inc.bounds();
     std::vector<std::vector<int>> shares(p.size());
@@ -204,7 +211,6 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
           expected.push_back(std::uint32_t(k));
       wrong += inc.ghosts(u) != expected;
       ghosts += expected.size();
-      // The mask is needed exactly across the share's slots with a particle another thread owns.
       std::size_t lo = bounds[std::size_t(u) + 1], hi = 0;
       for (std::size_t k = bounds[std::size_t(u)]; k < bounds[std::size_t(u) + 1]; ++k)
         if (inc.skip(u, false)[pairs.i[k]] || inc.skip(u, false)[pairs.j[k]]) {
@@ -223,7 +229,6 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
     CHECK(marked < p.size() / 2); // a thin slice near the share boundaries
   }
   const PairIncidence& inc = list.incidence(p.size());
-  const std::size_t n = pairs.size();
   CHECK_THROWS_AS(inc.split({0, n / 2, n - 1}), std::invalid_argument);    // misses the end
   CHECK_THROWS_AS(inc.split({0, n / 2, n / 3, n}), std::invalid_argument); // not rising
   CHECK_THROWS_AS(inc.split({n}), std::invalid_argument);                  // no share

@@ -261,9 +261,9 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
 /// Thread t's own share of the list, slots [begin, end) (not empty). With Narrow, the skip mask
 /// only across the slots that hold pairs of particles it must skip (PairIncidence::skipped_slots),
 /// none (run's skip = nullptr) before and after them: testing the mask costs the normal-only
-/// eight-pair loop a fifth of its time, the tangential ones 3 %, less than the extra calls
-/// cost them (two-thread wet step 1.004-1.023 of the time). The slots run in list order, so
-/// events and sums are those of one run.
+/// eight-pair loop a fifth of its time. Tangential models keep one masked run: the mask costs
+/// their loops 3 %, and cutting their shares gained nothing measurable in the wet step. The
+/// slots run in list order, so events and sums are those of one run.
 template <bool Narrow, class State, class Sink, class Run>
 void run_share(PairList<State>& list, const PairIncidence& inc, int t, std::size_t begin,
                std::size_t end, Sink& events, const Run& run) {
@@ -271,6 +271,7 @@ void run_share(PairList<State>& list, const PairIncidence& inc, int t, std::size
     run(list, begin, end, events, inc.skip(t, false));
   } else {
     const auto [lo, hi] = inc.skipped_slots(t);
+    WETDEM_ASSERT(lo >= hi || (begin <= lo && hi <= end));
     if (lo >= hi) {
       run(list, begin, end, events, nullptr);
       return;
@@ -289,7 +290,8 @@ void run_share(PairList<State>& list, const PairIncidence& inc, int t, std::size
 /// share owns, events dropped) and its own slots (history kept, events to its sink, adding to all
 /// but other shares' straddling particles, run_share<Narrow>), timed for the balance; then,
 /// after a second barrier, finish(t) (the lane kernel unpacks). run(list, begin, end, events, skip)
-/// evaluates slots of a list, adding to no particle that skip flags (to all where skip is null).
+/// evaluates slots of a list, adding to no particle that skip flags; with Narrow it must also
+/// take skip = null (add to all), which only run_share passes.
 template <bool Narrow, class State, class T, class Sink, class Prepare, class Run, class Finish>
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
                  int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
@@ -342,9 +344,14 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
         s.pack(p, mine.begin, mine.end);
       },
       [&](auto& pairs, std::size_t begin, std::size_t end, auto& events, const std::uint8_t* skip) {
-        if constexpr (Model::lanes_normal) // narrow shares (run_share): no mask where null
-          if (!skip)
-            return lane_kernel<false>(model, p, pairs, box, s, begin, end, dt, events, nullptr);
+        // run_share passes null outside PairIncidence::skipped_slots, where the loop without
+        // the mask is a fifth faster for these models.
+        if constexpr (Model::lanes_normal) {
+          if (!skip) {
+            lane_kernel<false>(model, p, pairs, box, s, begin, end, dt, events, nullptr);
+            return;
+          }
+        }
         lane_kernel<true>(model, p, pairs, box, s, begin, end, dt, events, skip);
       },
       [&](int t) {
@@ -373,9 +380,9 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 /// contact history and the order of events are bitwise the same for any thread count and any
 /// shares; with one thread (or without OpenMP) it is the serial kernel. (The lane kernels of
 /// normal-only models add a zero for a pair that does not touch where another pair of its block
-/// does, and which pairs
-/// share a block depends on the shares; a zero leaves a sum unchanged bit for bit, since sums start
-/// from +0 or a nonzero value and so are never -0, the one value that adding +0 would change.
+/// does, and which pairs share a block depends on the shares and on where run_share cuts them; a
+/// zero leaves a sum unchanged bit for bit, since sums start from +0 or a nonzero value and so
+/// are never -0, the one value that adding +0 would change.
 /// Particles::reset_forces guarantees that start for any gravity. Forces a user sets by hand
 /// before the kernel must not be -0 either: with the balance the shares depend on timing, and a
 /// -0 could then differ even between two runs on the same thread count.)
