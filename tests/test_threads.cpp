@@ -165,12 +165,12 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
           "[threads]") {
   // A random packing's list, split evenly for 2, 3 and 7 threads and unevenly (one split with an
   // empty share), checked pair by pair against the bounds (not through the incidence the split
-  // itself reads). A particle left to one thread
-  // must have every pair in that thread's share (else two threads would add to it at once); a
-  // marked one must have pairs in two shares. A marked particle belongs to its last share: that
-  // thread's ghosts are exactly the slots of earlier shares with a particle of its own, each
-  // thread adds to no particle of another's, and its mask is needed exactly across the slots of
-  // its share with a particle another thread owns (skipped_slots).
+  // itself reads). A particle left to one thread must have every pair in that thread's share
+  // (else two threads would add to it at once); a marked one must have pairs in two shares. A
+  // marked particle belongs to its last share: that thread's ghosts are exactly the slots of
+  // earlier shares with a particle of its own, each thread adds to no particle of another's, and
+  // its mask is needed exactly across the slots of its share with a particle another thread owns
+  // (skipped_slots).
   using Dry = ContactModel<LinearViscoelastic<>>;
   auto [p, box] = random_box(77, 3000, 0.018);
   NeighborList<Dry> list(0.2e-3);

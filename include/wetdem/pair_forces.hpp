@@ -270,15 +270,12 @@ void run_share(PairList<State>& list, const PairIncidence& inc, int t, std::size
   if constexpr (!Narrow) {
     run(list, begin, end, events, inc.skip(t, false));
   } else {
-    const auto [lo, hi] = inc.skipped_slots(t);
-    WETDEM_ASSERT(lo >= hi || (begin <= lo && hi <= end));
-    if (lo >= hi) {
-      run(list, begin, end, events, nullptr);
-      return;
-    }
+    const auto [lo, hi] = inc.skipped_slots(t); // (begin, begin) where nothing is skipped
+    WETDEM_ASSERT(begin <= lo && lo <= hi && hi <= end);
     if (begin < lo)
       run(list, begin, lo, events, nullptr);
-    run(list, lo, hi, events, inc.skip(t, false));
+    if (lo < hi)
+      run(list, lo, hi, events, inc.skip(t, false));
     if (hi < end)
       run(list, hi, end, events, nullptr);
   }
