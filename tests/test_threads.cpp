@@ -168,9 +168,10 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
   // itself reads). A particle left to one thread must have every pair in that thread's share
   // (else two threads would add to it at once); a marked one must have pairs in two shares. A
   // marked particle belongs to its last share: that thread's ghosts are exactly the slots of
-  // earlier shares with a particle of its own, each thread adds to no particle of another's, and
-  // its mask is needed exactly across the slots of its share with a particle another thread owns
-  // (skipped_slots).
+  // earlier shares with a particle of its own, and each thread adds to no particle of another's.
+  // The lane kernel's share stores (detail::derive_share, where the processor has the lanes)
+  // write back exactly the particles whose last pair is in the share, and gather exactly the
+  // particles outside the share's range that its slots and ghosts touch.
   using Dry = ContactModel<LinearViscoelastic<>>;
   auto [p, box] = random_box(77, 3000, 0.018);
   NeighborList<Dry> list(0.2e-3);
@@ -195,7 +196,7 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
             shares[a].push_back(t);
       }
     auto owned_by = [&](Index a, int t) { return shares[a].size() > 1 && shares[a].back() == t; };
-    std::size_t marked = 0, wrong = 0, ghosts = 0, masked = 0;
+    std::size_t marked = 0, wrong = 0, ghosts = 0, gathered = 0;
     for (std::size_t a = 0; a < p.size(); ++a) {
       marked += inc.straddling()[a];
       wrong += inc.straddling()[a] != (shares[a].size() > 1);
@@ -211,18 +212,33 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
           expected.push_back(std::uint32_t(k));
       wrong += inc.ghosts(u) != expected;
       ghosts += expected.size();
-      std::size_t lo = bounds[std::size_t(u) + 1], hi = 0;
+#if WETDEM_HAS_LANES
+      const detail::Share mine = detail::share(p.size(), u, threads);
+      std::vector<std::uint8_t> touched(p.size(), 0), scratch;
       for (std::size_t k = bounds[std::size_t(u)]; k < bounds[std::size_t(u) + 1]; ++k)
-        if (inc.skip(u, false)[pairs.i[k]] || inc.skip(u, false)[pairs.j[k]]) {
-          lo = std::min(lo, k);
-          hi = k + 1;
-        }
-      const auto [first, second] = inc.skipped_slots(u);
-      wrong += hi == 0 ? first != second : (first != lo || second != hi);
-      masked += second - first;
+        touched[pairs.i[k]] = touched[pairs.j[k]] = 1;
+      for (std::uint32_t k : expected)
+        touched[pairs.i[k]] = touched[pairs.j[k]] = 1;
+      std::vector<Index> halo, owned, derived_owned;
+      for (std::size_t a = 0; a < p.size(); ++a) {
+        if (touched[a] && (a < mine.begin || a >= mine.end))
+          halo.push_back(Index(a));
+        if (!shares[a].empty() && shares[a].back() == u)
+          owned.push_back(Index(a));
+      }
+      detail::LaneShare sh;
+      detail::derive_share(sh, pairs, inc, u, mine, scratch);
+      for (const detail::Share& run : sh.owned) {
+        wrong += run.begin >= run.end;
+        for (std::size_t a = run.begin; a < run.end; ++a)
+          derived_owned.push_back(Index(a));
+      }
+      wrong += sh.halo != halo;
+      wrong += derived_owned != owned;
+      wrong += sh.split != inc.split_id();
+      gathered += halo.size();
+#endif
     }
-    CHECK(inc.skipped_slots(threads - 1).first == inc.skipped_slots(threads - 1).second);
-    CHECK(masked > 0);
     CHECK(wrong == 0);
     CHECK(marked > 0);
     CHECK(ghosts > 0);

@@ -168,25 +168,6 @@ struct PairIncidence {
   const std::uint8_t* skip(int t, bool ghosts) const {
     return skip_.data() + (2 * std::size_t(t) + std::size_t(ghosts)) * (start.size() - 1);
   }
-  /// The slots [first, second) of thread t's own share outside which none of its pairs has a
-  /// particle that skip(t, false) flags (first == second: none, as for the last share, which
-  /// owns every straddling particle it meets): the kernel needs the mask only there. Such a
-  /// pair is a ghost of the later share that owns the particle, so the range is that of the
-  /// later shares' ghosts within t's share.
-  std::pair<std::size_t, std::size_t> skipped_slots(int t) const {
-    const std::size_t begin = bounds_[std::size_t(t)], end = bounds_[std::size_t(t) + 1];
-    std::size_t first = end, second = begin;
-    for (std::size_t u = std::size_t(t) + 1; u < ghosts_.size(); ++u) {
-      const auto& g = ghosts_[u]; // sorted slots
-      const auto lo = std::lower_bound(g.begin(), g.end(), begin);
-      const auto hi = std::lower_bound(lo, g.end(), end);
-      if (lo != hi) {
-        first = std::min<std::size_t>(first, *lo);
-        second = std::max<std::size_t>(second, std::size_t(*(hi - 1)) + 1);
-      }
-    }
-    return first < second ? std::make_pair(first, second) : std::make_pair(begin, begin);
-  }
 
 private:
   static std::size_t next_split_id() {

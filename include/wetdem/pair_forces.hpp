@@ -167,7 +167,7 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   s.resize(np, Model::has_tangential);
   s.set_shifts(box);
   s.pack(p, 0, np);
-  lane_kernel<false>(model, p, list, box, s, 0, list.size(), dt, sink, nullptr);
+  lane_kernel(model, p, list, box, s, 0, list.size(), dt, sink);
   s.unpack(p, 0, np);
 }
 #endif
@@ -258,38 +258,15 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
   });
 }
 
-/// Thread t's own share of the list, slots [begin, end) (not empty). With Narrow, the skip mask
-/// only across the slots that hold pairs of particles it must skip (PairIncidence::skipped_slots),
-/// none (run's skip = nullptr) before and after them: testing the mask costs the normal-only
-/// eight-pair loop a fifth of its time. Tangential models keep one masked run: the mask costs
-/// their loops 3 %, and cutting their shares gained nothing measurable in the wet step. The
-/// slots run in list order, so events and sums are those of one run.
-template <bool Narrow, class State, class Sink, class Run>
-void run_share(PairList<State>& list, const PairIncidence& inc, int t, std::size_t begin,
-               std::size_t end, Sink& events, const Run& run) {
-  if constexpr (!Narrow) {
-    run(list, begin, end, events, inc.skip(t, false));
-  } else {
-    const auto [lo, hi] = inc.skipped_slots(t); // (begin, begin) where nothing is skipped
-    WETDEM_ASSERT(begin <= lo && lo <= hi && hi <= end);
-    if (begin < lo)
-      run(list, begin, lo, events, nullptr);
-    if (lo < hi)
-      run(list, lo, hi, events, inc.skip(t, false));
-    if (hi < end)
-      run(list, hi, end, events, nullptr);
-  }
-}
-
 /// The threaded kernel's parallel region. Each thread, for its shares t: prepare(t) (the lane
-/// kernel packs its particles) and copy_ghosts (of share t + 1), all before one barrier, so before
-/// any thread writes history; then each share's ghosts (adding only to the straddling particles the
-/// share owns, events dropped) and its own slots (history kept, events to its sink, adding to all
-/// but other shares' straddling particles, run_share<Narrow>), timed for the balance; then,
-/// after a second barrier, finish(t) (the lane kernel unpacks). run(list, begin, end, events, skip)
-/// evaluates slots of a list, adding to no particle that skip flags; with Narrow it must also
-/// take skip = null (add to all), which only run_share passes.
-template <bool Narrow, class State, class T, class Sink, class Prepare, class Run, class Finish>
+/// kernel packs what the share reads) and copy_ghosts (of share t + 1), all before one barrier,
+/// so before any thread writes history; then each share's ghosts (events dropped; adding only to
+/// the straddling particles the share owns, or to the share's own store) and its own slots
+/// (history kept, events to its sink), timed for the balance; then, after a second barrier,
+/// finish(t) (the lane kernel writes back the sums the share owns). run(t, list, begin, end,
+/// events, skip) evaluates slots of a list for share t; a kernel that adds to the particles
+/// themselves must add to none that skip flags.
+template <class State, class T, class Sink, class Prepare, class Run, class Finish>
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
                  int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
@@ -307,13 +284,13 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
       PairList<State>& ghosts = ghost_copy.lists[std::size_t(t)];
       NoEvents dropped;
       if (ghosts.size() > 0)
-        run(ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
+        run(t, ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
       Sink& local = b.sinks[std::size_t(t)];
       local.clear();
       const std::size_t begin = inc.bounds()[std::size_t(t)];
       const std::size_t end = inc.bounds()[std::size_t(t) + 1];
       if (begin < end)
-        run_share<Narrow>(list, inc, t, begin, end, local, run);
+        run(t, list, begin, end, local, inc.skip(t, false));
       b.balance.record(t, wall_seconds() - start, end - begin);
     });
 #ifdef _OPENMP
@@ -324,36 +301,105 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
 }
 
 #if WETDEM_HAS_LANES
-/// The four-pair kernel on nt threads (pair_region): each thread packs its share of the
-/// particles, evaluates on the shared packed store, and unpacks its particles.
+/// One share's private lane store and what it packs and writes back, for the split they were
+/// derived from. Each thread evaluates on its own copy of what its pairs read, so that the
+/// kernel's loads and stores stay in its core's caches: on the shared store of earlier versions
+/// a thread read the records the other had just packed, and added to force records on lines
+/// the other was writing; this VM's cores pass a line back and forth in 150-700 ns, and the
+/// two-thread pair region then took as long as one thread's.
+struct LaneShare {
+  LaneStore store;
+  std::vector<Index> halo;  ///< particles outside the share's range that its pairs read
+  std::vector<bool> summed; ///< per halo particle: whether the share owns its sums
+  std::vector<Share> owned; ///< runs of particles whose sums the share's thread writes back
+  std::size_t split = 0;    ///< PairIncidence::split_id of halo and owned
+};
+inline std::vector<LaneShare>& lane_shares(int shares) {
+  static thread_local std::vector<LaneShare> all; // the calling thread's, as ghost_copies
+  if (all.size() < std::size_t(shares))
+    all.resize(std::size_t(shares));
+  return all;
+}
+
+/// Share t's halo (the particles outside `mine` its slots and ghosts touch) and the runs of
+/// particles it owns (those whose last pair lies in share t: PairIncidence::split). `mark` is
+/// scratch of one byte per particle.
+template <class State>
+void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidence& inc, int t,
+                  Share mine, std::vector<std::uint8_t>& mark) {
+  const std::size_t np = inc.start.size() - 1;
+  const std::vector<std::size_t>& bounds = inc.bounds();
+  mark.assign(np, 0);
+  auto touch = [&](std::size_t k) { mark[list.i[k]] = mark[list.j[k]] = 1; };
+  for (std::size_t k = bounds[std::size_t(t)]; k < bounds[std::size_t(t) + 1]; ++k)
+    touch(k);
+  for (std::uint32_t k : inc.ghosts(t))
+    touch(k);
+  auto owns = [&](std::size_t a) {
+    if (inc.start[a] == inc.start[a + 1])
+      return false;
+    const std::size_t last = inc.entry[inc.start[a + 1] - 1];
+    return last >= bounds[std::size_t(t)] && last < bounds[std::size_t(t) + 1];
+  };
+  sh.halo.clear();
+  sh.owned.clear();
+  auto own = [&](std::size_t a) {
+    if (!sh.owned.empty() && sh.owned.back().end == a)
+      ++sh.owned.back().end;
+    else
+      sh.owned.push_back({a, a + 1});
+  };
+  sh.summed.clear();
+  for (std::size_t a = 0; a < np; ++a) {
+    if (!mark[a])
+      continue;
+    const bool owned = owns(a);
+    if (a < mine.begin || a >= mine.end) {
+      sh.halo.push_back(Index(a));
+      sh.summed.push_back(owned);
+    }
+    if (owned)
+      own(a);
+  }
+  sh.split = inc.split_id();
+}
+
+/// The four-pair kernel on nt threads (pair_region): each share's thread packs its range of the
+/// particles and its halo into the share's own store (LaneShare), evaluates its ghosts and
+/// slots there, adding to both particles of every pair, and writes back the particles it owns.
+/// Every owned particle's record then sums exactly its pairs, in list order (the ghosts, which
+/// are its pairs in earlier shares, before the share's own); what the store gathers for a
+/// particle another share owns is never read.
 template <class Model, class Domain, class Sink>
 void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
                           PairList<typename Model::state_type>& list, const Domain& box, double dt,
                           const PairIncidence& inc, PairForceBuffers<double, Sink>& b, int nt) {
-  LaneStore& s = lane_scratch();
+  std::vector<LaneShare>& shares = lane_shares(nt);
   const std::size_t np = p.size();
-  s.resize(np, Model::has_tangential);
-  s.set_shifts(box);
-  pair_region<Model::lanes_normal>(
+  pair_region(
       list, inc, b, nt,
       [&](int t) {
+        LaneShare& sh = shares[std::size_t(t)];
         const Share mine = share(np, t, nt);
-        s.pack(p, mine.begin, mine.end);
-      },
-      [&](auto& pairs, std::size_t begin, std::size_t end, auto& events, const std::uint8_t* skip) {
-        // run_share passes null outside PairIncidence::skipped_slots, where the loop without
-        // the mask is a fifth faster for these models.
-        if constexpr (Model::lanes_normal) {
-          if (!skip) {
-            lane_kernel<false>(model, p, pairs, box, s, begin, end, dt, events, nullptr);
-            return;
-          }
+        if (sh.split != inc.split_id()) {
+          static thread_local std::vector<std::uint8_t> mark;
+          derive_share(sh, list, inc, t, mine, mark);
         }
-        lane_kernel<true>(model, p, pairs, box, s, begin, end, dt, events, skip);
+        LaneStore& s = sh.store;
+        s.resize(np, Model::has_tangential);
+        s.set_shifts(box);
+        s.pack(p, mine.begin, mine.end);
+        for (std::size_t q = 0; q < sh.halo.size(); ++q)
+          s.pack(p, sh.halo[q], sh.summed[q]);
+      },
+      [&](int t, auto& pairs, std::size_t begin, std::size_t end, auto& events,
+          const std::uint8_t*) {
+        lane_kernel(model, p, pairs, box, shares[std::size_t(t)].store, begin, end, dt, events);
       },
       [&](int t) {
-        const Share mine = share(np, t, nt);
-        s.unpack(p, mine.begin, mine.end);
+        const LaneShare& sh = shares[std::size_t(t)];
+        for (const Share& run : sh.owned)
+          sh.store.unpack(p, run.begin, run.end);
       });
 }
 #endif
@@ -372,12 +418,14 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 /// boundary, a thin slice of the particles in cell order) belongs to the thread of its last
 /// share, which first evaluates again the particle's pairs in earlier shares (on a copy of their
 /// history taken before any thread writes it, PairIncidence::ghosts) and then its own, so that it
-/// too sums all its pairs in list order, with nothing stored for another thread to read. Every
+/// too sums all its pairs in list order, with nothing stored for another thread to read (the
+/// lane kernels sum each share on the share's own copy of the particles it reads and write back
+/// the particles it owns: detail::LaneShare). Every
 /// particle's sum thus runs over its pairs in list order, as in the serial kernel: forces, torques,
 /// contact history and the order of events are bitwise the same for any thread count and any
 /// shares; with one thread (or without OpenMP) it is the serial kernel. (The lane kernels of
 /// normal-only models add a zero for a pair that does not touch where another pair of its block
-/// does, and which pairs share a block depends on the shares and on where run_share cuts them; a
+/// does, and which pairs share a block depends on the shares; a
 /// zero leaves a sum unchanged bit for bit, since sums start from +0 or a nonzero value and so
 /// are never -0, the one value that adding +0 would change.
 /// Particles::reset_forces guarantees that start for any gravity. Forces a user sets by hand
@@ -409,9 +457,9 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
   }
 #endif
   if (!done)
-    detail::pair_region<false>(
+    detail::pair_region(
         list, inc, b, nt, [](int) {},
-        [&](auto& pairs, std::size_t begin, std::size_t end, auto& events,
+        [&](int, auto& pairs, std::size_t begin, std::size_t end, auto& events,
             const std::uint8_t* skip) {
           detail::pair_range<true>(model, p, pairs, dom, begin, end, dt, events, skip);
         },

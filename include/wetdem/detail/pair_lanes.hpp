@@ -91,14 +91,19 @@ struct LaneStore {
       copy_vectors(w.data(), p.w, begin, wide_end);
       copy_vectors(t.data(), p.torque, begin, wide_end);
     }
-    for (std::size_t a = wide_end; a < end; ++a) {
-      xr[a] = record(p.x[a], p.r[a]);
-      v[a] = record(p.v[a], 0.0);
-      f[a] = record(p.f[a], 0.0);
-      if (spin) {
-        w[a] = record(p.w[a], 0.0);
-        t[a] = record(p.torque[a], 0.0);
-      }
+    for (std::size_t a = wide_end; a < end; ++a)
+      pack(p, a);
+  }
+  /// Copies particle a alone; with sums = false only what its pairs read (position, radius,
+  /// velocity, spin), its force and torque records set to zero: a particle whose sums another
+  /// thread owns, so that its force lines, which that thread writes, are not read here.
+  void pack(const Particles<double>& p, std::size_t a, bool sums = true) {
+    xr[a] = record(p.x[a], p.r[a]);
+    v[a] = record(p.v[a], 0.0);
+    f[a] = sums ? record(p.f[a], 0.0) : Record{};
+    if (spin) {
+      w[a] = record(p.w[a], 0.0);
+      t[a] = sums ? record(p.torque[a], 0.0) : Record{};
     }
   }
   static const double* flat(const std::vector<Vec3<double>>& a) {
@@ -294,13 +299,11 @@ WETDEM_AVX WETDEM_INLINE bool lane_forces(const Model& model, const LaneData& s,
 }
 
 /// Where a four-pair kernel puts a pair's contribution: added to i's packed force (and with
-/// Torques, torque) and subtracted from j's, except, when Skipping, to particles flagged in
-/// `skip` (in the threaded kernel, those another thread sums; for a thread's ghosts, all but its
-/// own straddling particles).
-template <bool Skipping, bool Torques> struct LaneSink {
+/// Torques, torque) and subtracted from j's. The threaded kernel gives each share a store of
+/// its own, so nothing is skipped: what lands on a particle another share owns is not read.
+template <bool Torques> struct LaneSink {
   Record* f;
   Record* t;
-  const std::uint8_t* skip;
 
   WETDEM_AVX static __m256d record(const Vec3<double>& a) {
     return _mm256_setr_pd(a[0], a[1], a[2], 0.0);
@@ -312,24 +315,20 @@ template <bool Skipping, bool Torques> struct LaneSink {
   /// wedge's seam): Fj and tj are that share in j's own frame.
   WETDEM_AVX void put_turned(Index i, Index j, __m256d F, __m256d ti, __m256d Fj,
                              __m256d tj) const {
-    if (!(Skipping && skip[i])) {
-      _mm256_store_pd(f[i].a, _mm256_add_pd(_mm256_load_pd(f[i].a), F));
-      if constexpr (Torques)
-        _mm256_store_pd(t[i].a, _mm256_add_pd(_mm256_load_pd(t[i].a), ti));
-    }
-    if (!(Skipping && skip[j])) {
-      _mm256_store_pd(f[j].a, _mm256_sub_pd(_mm256_load_pd(f[j].a), Fj));
-      if constexpr (Torques)
-        _mm256_store_pd(t[j].a, _mm256_add_pd(_mm256_load_pd(t[j].a), tj));
-    }
+    _mm256_store_pd(f[i].a, _mm256_add_pd(_mm256_load_pd(f[i].a), F));
+    if constexpr (Torques)
+      _mm256_store_pd(t[i].a, _mm256_add_pd(_mm256_load_pd(t[i].a), ti));
+    _mm256_store_pd(f[j].a, _mm256_sub_pd(_mm256_load_pd(f[j].a), Fj));
+    if constexpr (Torques)
+      _mm256_store_pd(t[j].a, _mm256_add_pd(_mm256_load_pd(t[j].a), tj));
   }
 };
 
 /// Block k (m pairs) of lane_pairs.
-template <bool Skipping, class Model>
+template <class Model>
 WETDEM_AVX WETDEM_INLINE void lane_pairs_block(const Model& model, const LaneData& data,
-                                               const LaneSink<Skipping, false>& out,
-                                               const ListData& list, std::size_t k, std::size_t m) {
+                                               const LaneSink<false>& out, const ListData& list,
+                                               std::size_t k, std::size_t m) {
   const LaneBlock b = lane_block(list, k, m);
   __m256d F[4];
   if (lane_forces(model, data, b, F)) {
@@ -339,14 +338,14 @@ WETDEM_AVX WETDEM_INLINE void lane_pairs_block(const Model& model, const LaneDat
   }
 }
 
-/// Pairs [begin, end) of the list: their forces added to i and subtracted from j in list order,
-/// except, when Skipping, to particles flagged in `skip` (LaneSink). The model is taken by value so
-/// that its parameters stay in registers (the force stores cannot alias a local).
-template <bool Skipping, class Model, class State>
+/// Pairs [begin, end) of the list: their forces added to i and subtracted from j in list order
+/// (LaneSink). The model is taken by value so that its parameters stay in registers (the force
+/// stores cannot alias a local).
+template <class Model, class State>
 WETDEM_AVX void lane_pairs(const Model model, LaneStore& s, const PairList<State>& list,
-                           std::size_t begin, std::size_t end, const std::uint8_t* skip) {
+                           std::size_t begin, std::size_t end) {
   const LaneData data = lane_data(s);
-  const LaneSink<Skipping, false> out{data.f, data.t, skip};
+  const LaneSink<false> out{data.f, data.t};
   const ListData pairs = list_data(list);
   // Full blocks with m = 4 a constant, so that the compiler unrolls the per-pair loops and keeps
   // the force records in registers (the dry pair loop 14 % faster than with m read every block).
@@ -365,10 +364,10 @@ bool pair_contribution(const Model& model, const Particles<T>& p,
 
 /// Pairs k .. min(k + 4, end) of a tangential model on the one-pair path, in list order (blocks
 /// where some contact has an event): exactly what the scalar kernel does for each.
-template <bool Skipping, class Model, class State, class Domain, class Events>
+template <class Model, class State, class Domain, class Events>
 WETDEM_AVX void scalar_block(const Model& model, const Particles<double>& p, PairList<State>& list,
                              const Domain& box, std::size_t k, std::size_t end, double dt,
-                             Events& events, const LaneSink<Skipping, true>& out) {
+                             Events& events, const LaneSink<true>& out) {
   for (; k < end; ++k) {
     Vec3<double> F = Vec3<double>::Zero(), ti = Vec3<double>::Zero(), tj = Vec3<double>::Zero();
     const bool adds = pair_contribution(model, p, list, box, k, dt, 0.0, events, F, ti, tj);
@@ -383,16 +382,16 @@ WETDEM_AVX void scalar_block(const Model& model, const Particles<double>& p, Pai
 /// with spin (v_rel = v_i - v_j + (a_i w_i + a_j w_j) x n), the laws' four-contact forms, force
 /// and torques on both particles. A block where some law asks for the one-pair path (a bridge
 /// forms or ruptures) runs on it instead, so events are recorded there, in list order.
-template <bool Skipping, class Model, class State, class Domain, class Events>
+template <class Model, class State, class Domain, class Events>
 WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>& p,
                                       PairList<State>& list, const Domain& box, LaneStore& s,
-                                      std::size_t begin, std::size_t end, double dt, Events& events,
-                                      const std::uint8_t* skip) {
+                                      std::size_t begin, std::size_t end, double dt,
+                                      Events& events) {
   static_assert(!std::is_empty_v<State>, "tangential models keep per-pair history");
   if (begin >= end)
     return;
   const LaneData data = lane_data(s);
-  const LaneSink<Skipping, true> out{data.f, data.t, skip};
+  const LaneSink<true> out{data.f, data.t};
   State* const history = &list.state[0];
   const ListData pairs = list_data(list);
   const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5);

@@ -180,11 +180,11 @@ WETDEM_AVX512 WETDEM_INLINE void lane_forces8(const Model& model, const LaneData
 /// processor looks, and so the next block's square root and division run while this block's
 /// forces are formed and added (3-5 % faster than one block at a time in the benchmark, 2-7 % in
 /// an A/B probe). A block where nothing touches pays its square root and division for it.
-template <bool Skipping, class Model, class State>
+template <class Model, class State>
 WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<State>& list,
-                               std::size_t begin, std::size_t end, const std::uint8_t* skip) {
+                               std::size_t begin, std::size_t end) {
   const LaneData data = lane_data(s);
-  const LaneSink<Skipping, false> out{data.f, data.t, skip};
+  const LaneSink<false> out{data.f, data.t};
   const ShiftLanes8 shifts = shift_lanes8(data);
   const ListData pairs = list_data(list);
   std::size_t k = begin;
@@ -212,13 +212,13 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
 }
 
 /// lane_pairs_tangential with eight pairs per block (Model::lanes8_tangential).
-template <bool Skipping, class Model, class State, class Domain, class Events>
+template <class Model, class State, class Domain, class Events>
 WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<double>& p,
                                           PairList<State>& list, const Domain& box, LaneStore& s,
                                           std::size_t begin, std::size_t end, double dt,
-                                          Events& events, const std::uint8_t* skip) {
+                                          Events& events) {
   const LaneData data = lane_data(s);
-  const LaneSink<Skipping, true> out{data.f, data.t, skip};
+  const LaneSink<true> out{data.f, data.t};
   State* const history = &list.state[0];
   const Lane8 zero = lane8(0.0), half = lane8(0.5);
   const ShiftLanes8 shifts = shift_lanes8(data);
@@ -292,7 +292,7 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
         out.put(b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
   }
   if (k < end)
-    lane_pairs_tangential<Skipping>(model, p, list, box, s, k, end, dt, events, skip);
+    lane_pairs_tangential(model, p, list, box, s, k, end, dt, events);
 }
 
 } // namespace wetdem::detail
@@ -313,28 +313,27 @@ template <class Model> bool uses_lanes8() {
 
 /// List slots [begin, end) on the lanes: eight pairs at a time where uses_lanes8, four
 /// otherwise (see lane_pairs and lane_pairs_tangential for the arguments).
-template <bool Skipping, class Model, class State, class Domain, class Events>
+template <class Model, class State, class Domain, class Events>
 void lane_kernel(const Model& model, const Particles<double>& p, PairList<State>& list,
                  const Domain& box, LaneStore& s, std::size_t begin, std::size_t end, double dt,
-                 Events& events, const std::uint8_t* skip) {
+                 Events& events) {
   const bool wide = uses_lanes8<Model>();
   if constexpr (Model::lanes_normal) {
 #if WETDEM_HAS_LANES512
     if constexpr (Model::lanes8_normal)
       if (wide)
-        return lane_pairs8<Skipping>(model, s, list, begin, end, skip);
+        return lane_pairs8(model, s, list, begin, end);
 #endif
     (void)p, (void)box, (void)dt, (void)events, (void)wide;
-    lane_pairs<Skipping>(model, s, list, begin, end, skip);
+    lane_pairs(model, s, list, begin, end);
   } else {
 #if WETDEM_HAS_LANES512
     if constexpr (Model::lanes8_tangential)
       if (wide)
-        return lane_pairs_tangential8<Skipping>(model, p, list, box, s, begin, end, dt, events,
-                                                skip);
+        return lane_pairs_tangential8(model, p, list, box, s, begin, end, dt, events);
 #endif
     (void)wide;
-    lane_pairs_tangential<Skipping>(model, p, list, box, s, begin, end, dt, events, skip);
+    lane_pairs_tangential(model, p, list, box, s, begin, end, dt, events);
   }
 }
 
