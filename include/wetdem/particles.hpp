@@ -148,10 +148,10 @@ private:
   /// and gravity's components as locals: captured by a parallel region's body they are shared
   /// variables, which every force store might change, and were read again for every particle
   /// (12.4 us for 10,000 particles instead of 9.1 with the region skipped for one thread).
-  static void weights(T* force, const T* mass, const T* inv, const T g[3], std::size_t begin,
-                      std::size_t end) {
+  WETDEM_PREFETCHW static void weights(T* force, const T* mass, const T* inv, const T g[3],
+                                       std::size_t begin, std::size_t end) {
     const T g0 = g[0], g1 = g[1], g2 = g[2];
-    for (std::size_t i = begin; i < end; ++i) {
+    auto body = [&](std::size_t i) {
       const bool moves = inv[i] > T(0);
       const T mi = mass[i];
       const T f0 = moves ? mi * g0 : T(0), f1 = moves ? mi * g1 : T(0);
@@ -159,7 +159,8 @@ private:
       force[3 * i] = f0;
       force[3 * i + 1] = f1;
       force[3 * i + 2] = f2;
-    }
+    };
+    detail::writing_pass(begin, end, body, reinterpret_cast<T(*)[3]>(force));
   }
 
   template <class... Vs> static void apply(const std::vector<Index>& order, Vs&... vs) {

@@ -59,16 +59,24 @@ private:
   /// shared with a parallel region) the compiler must assume that every store might move them,
   /// and the step's passes with the force reset took 76 us for 10,000 spheres instead of 65.
   template <bool Spin, bool Drift>
-  static void range(Vec3<T>* x, Vec3<T>* v, Vec3<T>* w, const Vec3<T>* f, const Vec3<T>* torque,
-                    const T* inv_m, const T* inv_I, T h, [[maybe_unused]] T dt, std::size_t begin,
-                    std::size_t end) {
-    for (std::size_t k = begin; k < end; ++k) {
+  WETDEM_PREFETCHW static void range(Vec3<T>* x, Vec3<T>* v, Vec3<T>* w, const Vec3<T>* f,
+                                     const Vec3<T>* torque, const T* inv_m, const T* inv_I, T h,
+                                     [[maybe_unused]] T dt, std::size_t begin, std::size_t end) {
+    auto body = [&](std::size_t k) {
       v[k] += (h * inv_m[k]) * f[k];
       if constexpr (Spin)
         w[k] += (h * inv_I[k]) * torque[k];
       if constexpr (Drift)
         x[k] += dt * v[k];
-    }
+    };
+    if constexpr (Spin && Drift)
+      detail::writing_pass(begin, end, body, v, w, x);
+    else if constexpr (Spin)
+      detail::writing_pass(begin, end, body, v, w);
+    else if constexpr (Drift)
+      detail::writing_pass(begin, end, body, v, x);
+    else
+      detail::writing_pass(begin, end, body, v);
   }
   static void move(Vec3<T>* x, const Vec3<T>* v, T dt, std::size_t begin, std::size_t end) {
     for (std::size_t k = begin; k < end; ++k)

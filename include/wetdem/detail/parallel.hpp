@@ -9,6 +9,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "../config.hpp"
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -74,6 +76,49 @@ template <class F> void for_shares(std::size_t n, int nt, const F& f) {
     const Share mine = share(n, t, nt);
     f(mine.begin, mine.end);
   }
+}
+
+/// PREFETCHW (x86-64) needs its target named to be emitted; processors without it run it as a
+/// no-op.
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#define WETDEM_PREFETCHW __attribute__((target("prfchw")))
+#else
+#define WETDEM_PREFETCHW
+#endif
+
+/// Asks for the cache lines of items [first, first + n) with intent to write.
+template <class A>
+WETDEM_INLINE WETDEM_PREFETCHW void prefetch_for_write(const A* first, std::size_t n) {
+#if defined(__GNUC__) || defined(__clang__)
+  const char* const bytes = reinterpret_cast<const char*>(first);
+  for (std::size_t b = 0; b < n * sizeof(A); b += 64)
+    __builtin_prefetch(bytes + b, 1, 3);
+#else
+  (void)first, (void)n;
+#endif
+}
+
+/// body(k) for k in [begin, end) of a pass that writes the arrays `out`, in blocks of 8, each
+/// block first asking for the lines of the items 24 ahead (inside the range) with intent to
+/// write. On two threads a pass finds lines the other thread read in the step (the halo it
+/// copied for its pairs) shared with that core, and each first store to one waited for the
+/// other core to drop its copy, one line after another: the integrator's first half took 23-24
+/// us per thread for 5,000 spheres, as long as one thread's for 10,000, and 17-18 with this.
+/// Inlined into its caller, which must be WETDEM_PREFETCHW too, so that the arrays the body
+/// reads stay in registers (a call receives them by reference, and every store might change
+/// them).
+template <class Body, class... Out>
+WETDEM_INLINE WETDEM_PREFETCHW void writing_pass(std::size_t begin, std::size_t end,
+                                                 const Body& body, Out*... out) {
+  constexpr std::size_t block = 8, ahead = 24;
+  std::size_t k = begin;
+  for (; k + ahead + block <= end; k += block) {
+    (prefetch_for_write(out + k + ahead, block), ...);
+    for (std::size_t q = k; q < k + block; ++q)
+      body(q);
+  }
+  for (; k < end; ++k)
+    body(k);
 }
 
 /// Seconds on a steady clock (for timing threads' shares).
