@@ -16,7 +16,10 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <new>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "../box.hpp"
@@ -53,9 +56,24 @@ struct alignas(32) Record {
   double a[4];
 };
 
+/// Allocates as std::allocator but leaves new elements uninitialised: a store is indexed by
+/// particle, and a threaded share's store is written (and read) only for the particles its pairs
+/// touch, so the pages of the rest are never touched and never take memory.
+template <class A> struct UninitialisedAllocator : std::allocator<A> {
+  template <class B> struct rebind { using other = UninitialisedAllocator<B>; };
+  UninitialisedAllocator() = default;
+  template <class B> UninitialisedAllocator(const UninitialisedAllocator<B>&) noexcept {}
+  template <class B> void construct(B* at) noexcept { ::new (static_cast<void*>(at)) B; }
+  template <class B, class... Args> void construct(B* at, Args&&... args) {
+    ::new (static_cast<void*>(at)) B(std::forward<Args>(args)...);
+  }
+};
+
 /// Packed copies of what the lane kernel reads and writes. Keep one per scene (it only grows).
+/// Records are written before they are read (pack), never read otherwise.
 struct LaneStore {
-  std::vector<Record> xr, v, f, w, t; ///< w, t: spin and torque, for tangential models only
+  using Records = std::vector<Record, UninitialisedAllocator<Record>>;
+  Records xr, v, f, w, t; ///< w, t: spin and torque, for tangential models only
   Record shift[9];
   bool spin = false;
 
