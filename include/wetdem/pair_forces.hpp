@@ -305,8 +305,8 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
 /// derived from. Each thread evaluates on its own copy of what its pairs read, so that the
 /// kernel's loads and stores stay in its core's caches: on the shared store of earlier versions
 /// a thread read the records the other had just packed, and added to force records on lines
-/// the other was writing; this VM's cores pass a line back and forth in 150-700 ns, and the
-/// two-thread pair region then took as long as one thread's.
+/// the other was writing; the virtual cores of docs/performance.md pass a line back and forth
+/// in 90-650 ns, and at the slow end the two-thread pair region took as long as one thread's.
 struct LaneShare {
   LaneStore store;
   std::vector<Index> halo;  ///< particles outside the share's range that its pairs read
