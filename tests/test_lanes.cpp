@@ -97,6 +97,12 @@ std::size_t check_kernels(const Dry& model, unsigned seed) {
     evaluate_pairs(model, s.p, nl, s.box, 1e-5, none, buffers, 2);
     CHECK(nl.incidence(s.p.size()).bounds()[1] == n / 7);
     CHECK(same_bits(s.p.f, one_pair));
+    // Four shares, one of them empty (each share's store packs and writes back its own).
+    nl.incidence(s.p.size()).split({0, n / 5, n / 5, 3 * n / 4, n});
+    s.p.reset_forces(g);
+    evaluate_pairs(model, s.p, nl, s.box, 1e-5, none, buffers, 4);
+    CHECK(nl.incidence(s.p.size()).bounds()[2] == n / 5);
+    CHECK(same_bits(s.p.f, one_pair));
   }
   detail::wide_lanes_enabled() = true;
   return list.size() % 8;

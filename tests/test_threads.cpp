@@ -234,6 +234,8 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
           derived_owned.push_back(Index(a));
       }
       wrong += sh.halo != halo;
+      for (std::size_t q = 0; q < halo.size() && q < sh.summed.size(); ++q)
+        wrong += sh.summed[q] != (shares[halo[q]].back() == u); // its force packed: it owns it
       wrong += derived_owned != owned;
       wrong += sh.split != inc.split_id();
       gathered += halo.size();
@@ -242,6 +244,9 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
     CHECK(wrong == 0);
     CHECK(marked > 0);
     CHECK(ghosts > 0);
+#if WETDEM_HAS_LANES
+    CHECK(gathered > 0);
+#endif
     CHECK(marked < p.size() / 2); // a thin slice near the share boundaries
   }
   const PairIncidence& inc = list.incidence(p.size());

@@ -152,7 +152,8 @@ struct PairIncidence {
     }
   }
   /// A number no other split() gave, of any incidence: what was derived from this split (the
-  /// threaded kernel's copies of the ghosts' pairs) is still valid while it is the same.
+  /// threaded kernel's copies of the ghosts' pairs, the lane kernel's halos and owned runs) is
+  /// still valid while it is the same.
   std::size_t split_id() const { return split_id_; }
   /// Whether split() was called for `threads` threads since the last build.
   bool split_for(int threads) const { return bounds_.size() == std::size_t(threads) + 1; }

@@ -104,9 +104,9 @@ public:
   /// Sets every force to gravity (m g on free particles, nothing on others) and, unless rotation
   /// is off, every torque to 0. With Rotation::off the torques are left as they are: the library
   /// writes none in a scene without a tangential law (pair or wall), and the integrator with
-  /// Rotation::off reads none; a torque your own code adds would stay, and turn nothing. Written on
-  /// the arrays as flat doubles (weights()): through the vectors the compiler must assume that
-  /// each store may change gravity or the arrays' pointers.
+  /// Rotation::off reads none; a torque your own code adds would stay, and turn nothing. Written
+  /// through raw pointers held as locals (weights()): through the vectors the compiler must
+  /// assume that each store may change gravity or the arrays' pointers.
   void reset_forces(const vec& gravity, int threads = 1, Rotation rotation = Rotation::on) {
     static_assert(sizeof(vec) == 3 * sizeof(T), "3-vectors stored as three scalars");
     const std::size_t n = size();
@@ -119,7 +119,7 @@ public:
     const T g[3] = {gravity[0] + T(0), gravity[1] + T(0), gravity[2] + T(0)};
     const T* const mass = m.data();
     const T* const inv = inv_m.data();
-    T* const force = f[0].data();
+    vec* const force = f.data();
     T* const turn = rotation == Rotation::on ? torque[0].data() : nullptr;
     detail::for_shares(n, detail::usable_threads(threads), [&](std::size_t begin, std::size_t end) {
       weights(force, mass, inv, g, begin, end);
@@ -148,7 +148,7 @@ private:
   /// and gravity's components as locals: captured by a parallel region's body they are shared
   /// variables, which every force store might change, and were read again for every particle
   /// (12.4 us for 10,000 particles instead of 9.1 with the region skipped for one thread).
-  WETDEM_PREFETCHW static void weights(T* force, const T* mass, const T* inv, const T g[3],
+  WETDEM_PREFETCHW static void weights(vec* force, const T* mass, const T* inv, const T g[3],
                                        std::size_t begin, std::size_t end) {
     const T g0 = g[0], g1 = g[1], g2 = g[2];
     auto body = [&](std::size_t i) {
@@ -156,11 +156,12 @@ private:
       const T mi = mass[i];
       const T f0 = moves ? mi * g0 : T(0), f1 = moves ? mi * g1 : T(0);
       const T f2 = moves ? mi * g2 : T(0);
-      force[3 * i] = f0;
-      force[3 * i + 1] = f1;
-      force[3 * i + 2] = f2;
+      T* const out = force[i].data();
+      out[0] = f0;
+      out[1] = f1;
+      out[2] = f2;
     };
-    detail::writing_pass(begin, end, body, reinterpret_cast<T(*)[3]>(force));
+    detail::writing_pass(begin, end, body, force);
   }
 
   template <class... Vs> static void apply(const std::vector<Index>& order, Vs&... vs) {

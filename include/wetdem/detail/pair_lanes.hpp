@@ -57,8 +57,8 @@ struct alignas(32) Record {
 };
 
 /// Allocates as std::allocator but leaves new elements uninitialised: a store is indexed by
-/// particle, and a threaded share's store is written (and read) only for the particles its pairs
-/// touch, so the pages of the rest are never touched and never take memory.
+/// particle, and a threaded share's store is written (and read) only for its range of the
+/// particles and its halo, so the pages of the rest are never touched and never take memory.
 template <class A> struct UninitialisedAllocator : std::allocator<A> {
   template <class B> struct rebind { using other = UninitialisedAllocator<B>; };
   UninitialisedAllocator() = default;
@@ -77,15 +77,13 @@ struct LaneStore {
   Record shift[9];
   bool spin = false;
 
+  /// Room for at least n particles. Records are packed again before every use, so none is
+  /// kept: a vector too short is replaced, not grown (growing would copy records never written).
   void resize(std::size_t n, bool with_spin) {
     spin = with_spin;
-    xr.resize(n);
-    v.resize(n);
-    f.resize(n);
-    if (spin) {
-      w.resize(n);
-      t.resize(n);
-    }
+    for (Records* r : {&xr, &v, &f, &w, &t})
+      if ((spin || (r != &w && r != &t)) && r->size() < n)
+        *r = Records(n);
   }
   static Record record(const Vec3<double>& a, double last) {
     return Record{{a[0], a[1], a[2], last}};

@@ -191,7 +191,8 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
   if (k + 8 <= end) {
     LaneGeometry8 g = lane_geometry8(data, shifts, lane_block8(pairs, k));
     for (; k + 8 <= end; k += 8) {
-      // The last block looks at itself again: the slots past `end` are another run's.
+      // The last block looks at itself again: the slots past `end` are another share's, whose
+      // particles this store may not hold.
       const std::size_t ahead = k + 16 <= end ? k + 8 : k;
       const LaneGeometry8 next = lane_geometry8(data, shifts, lane_block8(pairs, ahead));
       const LaneBlock8 b = lane_block8(pairs, k); // read again: carried over, they would spill
