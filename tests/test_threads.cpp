@@ -170,8 +170,8 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
   // marked particle belongs to its last share: that thread's ghosts are exactly the slots of
   // earlier shares with a particle of its own, and each thread adds to no particle of another's.
   // The lane kernel's share stores (detail::derive_share, where the processor has the lanes)
-  // write back exactly the particles whose last pair is in the share, and gather exactly the
-  // particles outside the share's range that its slots and ghosts touch.
+  // gather exactly the particles outside the share's range that its slots and ghosts touch, and
+  // write back each particle of the range (with pairs) from its last pair's share.
   using Dry = ContactModel<LinearViscoelastic<>>;
   auto [p, box] = random_box(77, 3000, 0.018);
   NeighborList<Dry> list(0.2e-3);
@@ -219,24 +219,32 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
         touched[pairs.i[k]] = touched[pairs.j[k]] = 1;
       for (std::uint32_t k : expected)
         touched[pairs.i[k]] = touched[pairs.j[k]] = 1;
-      std::vector<Index> halo, owned, derived_owned;
+      std::vector<Index> halo, derived_halo;
+      std::vector<std::pair<Index, int>> owners, derived_owners; // (particle, owner's share)
       for (std::size_t a = 0; a < p.size(); ++a) {
         if (touched[a] && (a < mine.begin || a >= mine.end))
           halo.push_back(Index(a));
-        if (!shares[a].empty() && shares[a].back() == u)
-          owned.push_back(Index(a));
+        if (!shares[a].empty() && a >= mine.begin && a < mine.end)
+          owners.emplace_back(Index(a), shares[a].back());
       }
       detail::LaneShare sh;
       detail::derive_share(sh, pairs, inc, u, mine, scratch);
-      for (const detail::Share& run : sh.owned) {
-        wrong += run.begin >= run.end;
+      for (const detail::Share& run : sh.halo)
         for (std::size_t a = run.begin; a < run.end; ++a)
-          derived_owned.push_back(Index(a));
+          derived_halo.push_back(Index(a));
+      wrong += sh.runs.size() != sh.owner.size();
+      for (std::size_t q = 0; q < sh.runs.size() && q < sh.owner.size(); ++q) {
+        wrong += sh.runs[q].begin >= sh.runs[q].end;
+        for (std::size_t a = sh.runs[q].begin; a < sh.runs[q].end; ++a)
+          derived_owners.emplace_back(Index(a), sh.owner[q]);
       }
-      wrong += sh.halo != halo;
-      for (std::size_t q = 0; q < halo.size() && q < sh.summed.size(); ++q)
-        wrong += sh.summed[q] != (shares[halo[q]].back() == u); // its force packed: it owns it
-      wrong += derived_owned != owned;
+      wrong += derived_halo != halo;
+      std::vector<Index> halo_owned;
+      for (Index a : halo)
+        if (shares[a].back() == u)
+          halo_owned.push_back(a);
+      wrong += sh.halo_owned != halo_owned;
+      wrong += derived_owners != owners;
       wrong += sh.split != inc.split_id();
       gathered += halo.size();
 #endif

@@ -309,10 +309,11 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
 /// in 90-650 ns, and at the slow end the two-thread pair region took as long as one thread's.
 struct LaneShare {
   LaneStore store;
-  std::vector<Index> halo;  ///< particles outside the share's range that its pairs read
-  std::vector<bool> summed; ///< per halo particle: whether the share owns its sums
-  std::vector<Share> owned; ///< runs of particles whose sums the share's thread writes back
-  std::size_t split = 0;    ///< PairIncidence::split_id of halo and owned
+  std::vector<Share> halo; ///< runs of particles outside the share's range that its pairs read
+  std::vector<Index> halo_owned; ///< the halo's particles whose sums this share holds
+  std::vector<Share> runs;       ///< the share's range in runs of particles with the same owner
+  std::vector<int> owner;        ///< per run: the share whose store holds the run's sums
+  std::size_t split = 0;         ///< PairIncidence::split_id of halo, runs and owner
 };
 inline std::vector<LaneShare>& lane_shares(int shares) {
   static thread_local std::vector<LaneShare> all; // the calling thread's, as ghost_copies
@@ -321,9 +322,18 @@ inline std::vector<LaneShare>& lane_shares(int shares) {
   return all;
 }
 
-/// Share t's halo (the particles outside `mine` its slots and ghosts touch) and the runs of
-/// particles it owns (those whose last pair lies in share t: PairIncidence::split). `mark` is
-/// scratch of one byte per particle.
+/// Appends particle a to the runs, extending the last one where a follows it.
+inline void extend_runs(std::vector<Share>& runs, std::size_t a) {
+  if (!runs.empty() && runs.back().end == a)
+    ++runs.back().end;
+  else
+    runs.push_back({a, a + 1});
+}
+
+/// Share t's halo (the particles outside `mine` its slots and ghosts touch, in runs) and its
+/// range in runs of one owner: the share of the particle's last pair (PairIncidence::split),
+/// whose store sums all its pairs. Particles without pairs are in no run (their forces stay as
+/// they are). `mark` is scratch of one byte per particle.
 template <class State>
 void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidence& inc, int t,
                   Share mine, std::vector<std::uint8_t>& mark) {
@@ -335,41 +345,42 @@ void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidenc
     touch(k);
   for (std::uint32_t k : inc.ghosts(t))
     touch(k);
-  auto owns = [&](std::size_t a) {
-    if (inc.start[a] == inc.start[a + 1])
-      return false;
+  auto owner = [&](std::size_t a) { // of a particle with pairs
     const std::size_t last = inc.entry[inc.start[a + 1] - 1];
-    return last >= bounds[std::size_t(t)] && last < bounds[std::size_t(t) + 1];
+    return int(std::upper_bound(bounds.begin(), bounds.end(), last) - bounds.begin()) - 1;
   };
   sh.halo.clear();
-  sh.owned.clear();
-  auto own = [&](std::size_t a) {
-    if (!sh.owned.empty() && sh.owned.back().end == a)
-      ++sh.owned.back().end;
-    else
-      sh.owned.push_back({a, a + 1});
-  };
-  sh.summed.clear();
-  for (std::size_t a = 0; a < np; ++a) {
-    if (!mark[a])
-      continue;
-    const bool owned = owns(a);
-    if (a < mine.begin || a >= mine.end) {
-      sh.halo.push_back(Index(a));
-      sh.summed.push_back(owned);
+  sh.halo_owned.clear();
+  for (std::size_t a = 0; a < np; ++a)
+    if (mark[a] && (a < mine.begin || a >= mine.end)) {
+      extend_runs(sh.halo, a);
+      if (owner(a) == t)
+        sh.halo_owned.push_back(Index(a));
     }
-    if (owned)
-      own(a);
+  sh.runs.clear();
+  sh.owner.clear();
+  for (std::size_t a = mine.begin; a < mine.end; ++a) {
+    if (inc.start[a] == inc.start[a + 1])
+      continue;
+    const int u = owner(a);
+    if (sh.runs.empty() || sh.runs.back().end != a || sh.owner.back() != u) {
+      sh.runs.push_back({a, a});
+      sh.owner.push_back(u);
+    }
+    ++sh.runs.back().end;
   }
   sh.split = inc.split_id();
 }
 
 /// The four-pair kernel on nt threads (pair_region): each share's thread packs its range of the
 /// particles and its halo into the share's own store (LaneShare), evaluates its ghosts and
-/// slots there, adding to both particles of every pair, and writes back the particles it owns.
-/// Every owned particle's record then sums exactly its pairs, in list order (the ghosts, which
-/// are its pairs in earlier shares, before the share's own); what the store gathers for a
-/// particle another share owns is never read.
+/// slots there, adding to both particles of every pair, and, after the second barrier, writes
+/// back its range, each particle from its owner's store. The owner's record sums exactly the
+/// particle's pairs, in list order (the ghosts, which are its pairs in earlier shares, before
+/// the share's own); what a store gathers for a particle another share owns is never read.
+/// Each thread writes only its own range: written back by their owners, the particles of
+/// runs that alternate between owners shared cache lines that both threads wrote at once
+/// (the 90,000-sphere bed's two-thread step 9 % slower than with one shared store).
 template <class Model, class Domain, class Sink>
 void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
                           PairList<typename Model::state_type>& list, const Domain& box, double dt,
@@ -389,8 +400,10 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
         s.resize(np, Model::has_tangential);
         s.set_shifts(box);
         s.pack(p, mine.begin, mine.end);
-        for (std::size_t q = 0; q < sh.halo.size(); ++q)
-          s.pack(p, sh.halo[q], sh.summed[q]);
+        for (const Share& run : sh.halo)
+          s.pack_motion(p, run.begin, run.end);
+        for (Index a : sh.halo_owned)
+          s.pack_sums(p, a);
       },
       [&](int t, auto& pairs, std::size_t begin, std::size_t end, auto& events,
           const std::uint8_t*) {
@@ -398,8 +411,8 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
       },
       [&](int t) {
         const LaneShare& sh = shares[std::size_t(t)];
-        for (const Share& run : sh.owned)
-          sh.store.unpack(p, run.begin, run.end);
+        for (std::size_t q = 0; q < sh.runs.size(); ++q)
+          shares[std::size_t(sh.owner[q])].store.unpack(p, sh.runs[q].begin, sh.runs[q].end);
       });
 }
 #endif

@@ -93,8 +93,37 @@ struct LaneStore {
   /// fourth double, the next particle's first, is replaced) for all but the store's last
   /// particle, so one store per record instead of three (dry kernel 1.4-3.3 % faster).
   WETDEM_AVX void pack(const Particles<double>& p, std::size_t begin, std::size_t end) {
+    const std::size_t wide_end = pack_motion_wide(p, begin, end);
+    copy_vectors(f.data(), p.f, begin, wide_end);
+    if (spin)
+      copy_vectors(t.data(), p.torque, begin, wide_end);
+    for (std::size_t a = wide_end; a < end; ++a)
+      pack(p, a);
+  }
+  /// pack() of particles [begin, end) without their sums: force and torque records set to zero
+  /// (for particles whose sums another store holds: their force lines, which another thread
+  /// writes, are then not read).
+  WETDEM_AVX void pack_motion(const Particles<double>& p, std::size_t begin, std::size_t end) {
+    for (std::size_t a = pack_motion_wide(p, begin, end); a < end; ++a)
+      pack(p, a);
+    for (std::size_t a = begin; a < end; ++a) {
+      f[a] = Record{};
+      if (spin)
+        t[a] = Record{};
+    }
+  }
+  /// Copies particle a's force and torque so far.
+  void pack_sums(const Particles<double>& p, std::size_t a) {
+    f[a] = record(p.f[a], 0.0);
+    if (spin)
+      t[a] = record(p.torque[a], 0.0);
+  }
+  /// Positions with radii, velocities and spins of particles [begin, wide_end) in four-double
+  /// loads; returns wide_end (end, or the store's last particle, which pack(p, a) takes).
+  WETDEM_AVX std::size_t pack_motion_wide(const Particles<double>& p, std::size_t begin,
+                                          std::size_t end) {
     if (begin >= end)
-      return;
+      return end;
     const std::size_t wide_end = std::max(begin, std::min(end, p.size() - 1));
     const double* const x = flat(p.x);
     const double* const radius = p.r.data();
@@ -102,24 +131,18 @@ struct LaneStore {
       _mm256_store_pd(xr[a].a, _mm256_blend_pd(_mm256_loadu_pd(x + 3 * a),
                                                _mm256_broadcast_sd(radius + a), 0x8));
     copy_vectors(v.data(), p.v, begin, wide_end);
-    copy_vectors(f.data(), p.f, begin, wide_end);
-    if (spin) {
+    if (spin)
       copy_vectors(w.data(), p.w, begin, wide_end);
-      copy_vectors(t.data(), p.torque, begin, wide_end);
-    }
-    for (std::size_t a = wide_end; a < end; ++a)
-      pack(p, a);
+    return wide_end;
   }
-  /// Copies particle a alone; with sums = false only what its pairs read (position, radius,
-  /// velocity, spin), its force and torque records set to zero: a particle whose sums another
-  /// thread owns, so that its force lines, which that thread writes, are not read here.
-  void pack(const Particles<double>& p, std::size_t a, bool sums = true) {
+  /// Copies particle a alone.
+  void pack(const Particles<double>& p, std::size_t a) {
     xr[a] = record(p.x[a], p.r[a]);
     v[a] = record(p.v[a], 0.0);
-    f[a] = sums ? record(p.f[a], 0.0) : Record{};
+    f[a] = record(p.f[a], 0.0);
     if (spin) {
       w[a] = record(p.w[a], 0.0);
-      t[a] = sums ? record(p.torque[a], 0.0) : Record{};
+      t[a] = record(p.torque[a], 0.0);
     }
   }
   static const double* flat(const std::vector<Vec3<double>>& a) {
