@@ -120,12 +120,6 @@ struct PairIncidence {
     bounds_ = std::move(bounds);
     split_id_ = next_split_id();
     const std::size_t np = start.size() - 1, nt = bounds_.size() - 1;
-    auto share_of = [&](std::size_t k) {
-      std::size_t t = 0;
-      while (t + 1 < nt && k >= bounds_[t + 1])
-        ++t;
-      return t;
-    };
     straddle_.assign(np, 0);
     skip_.assign(2 * nt * np, 0);
     ghosts_.assign(nt, {});
@@ -155,6 +149,11 @@ struct PairIncidence {
   /// threaded kernel's copies of the ghosts' pairs, the lane kernel's halos and owned runs) is
   /// still valid while it is the same.
   std::size_t split_id() const { return split_id_; }
+  /// The share of the last split() that holds slot k (of empty shares at k, the last).
+  std::size_t share_of(std::size_t k) const {
+    return std::size_t(std::upper_bound(bounds_.begin(), bounds_.end() - 1, k) - bounds_.begin()) -
+           1;
+  }
   /// Whether split() was called for `threads` threads since the last build.
   bool split_for(int threads) const { return bounds_.size() == std::size_t(threads) + 1; }
   const std::vector<std::size_t>& bounds() const { return bounds_; }

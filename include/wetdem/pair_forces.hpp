@@ -345,9 +345,8 @@ void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidenc
     touch(k);
   for (std::uint32_t k : inc.ghosts(t))
     touch(k);
-  auto owner = [&](std::size_t a) { // of a particle with pairs
-    const std::size_t last = inc.entry[inc.start[a + 1] - 1];
-    return int(std::upper_bound(bounds.begin(), bounds.end(), last) - bounds.begin()) - 1;
+  auto owner = [&](std::size_t a) { // of a particle with pairs: its last pair's share
+    return int(inc.share_of(inc.entry[inc.start[a + 1] - 1]));
   };
   sh.halo.clear();
   sh.halo_owned.clear();
