@@ -435,3 +435,38 @@ TEST_CASE("contact history survives rebuilds and user-supplied candidate lists",
   REQUIRE(lc.pairs().size() == 1);
   CHECK(Full::state_of<WillettCapillary<>>(lc.pairs().state[0]).volume == 25e-12);
 }
+
+TEST_CASE("a rebuild is due once a particle travelled half the skin, less the walls' travel",
+          "[neighbor]") {
+  const double skin = 0.2e-3;
+  const Box<> box(V3(0.0, 0.0, 0.0), V3(10e-3, 10e-3, 10e-3), false, false);
+  std::mt19937_64 rng(7);
+  Particles<> p;
+  add_cloud(p, rng, 200, V3(0.0, 0.0, 0.0), V3(10e-3, 10e-3, 10e-3), 0.3e-3);
+  NeighborList<Dry> list(skin);
+  list.rebuild(p, box);
+  const std::size_t mover = 137;
+  const V3 start = p.x[mover], dir = V3(1.0, 2.0, -2.0) / 3.0;
+  // The criterion three ways: at once on one and two threads, and range by range (ranges of
+  // 7 particles, visited from last to first) with travel_check.
+  auto due = [&](double extra_travel) {
+    const bool one = list.needs_rebuild(p, extra_travel, 1);
+    CHECK(list.needs_rebuild(p, extra_travel, 2) == one);
+    TravelCheck<double> check = list.travel_check(p, extra_travel);
+    for (std::size_t b = p.size(); b > 0; b -= std::min<std::size_t>(b, 7))
+      check(b - std::min<std::size_t>(b, 7), b);
+    CHECK(check.rebuild() == one);
+    return one;
+  };
+  CHECK(!due(0.0));
+  p.x[mover] = start + 0.49 * skin * dir;
+  CHECK(!due(0.0));
+  CHECK(due(0.02 * skin)); // walls moved 0.02 skin: 0.49 + 0.02 > 0.5
+  CHECK(!due(0.005 * skin));
+  p.x[mover] = start + 0.51 * skin * dir;
+  CHECK(due(0.0));
+  p.x[mover] = start;
+  CHECK(due(0.5 * skin)); // walls alone moved half the skin
+  p.add(V3(5e-3, 5e-3, 5e-3), 0.3e-3, 2000.0);
+  CHECK(due(0.0)); // a new particle is in no list
+}

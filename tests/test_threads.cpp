@@ -519,3 +519,35 @@ TEST_CASE("the threaded kernel measures its threads for the balance", "[threads]
   }
   detail::lanes_enabled() = true;
 }
+
+TEST_CASE("the integrator's then() sees every particle once, right after its drift", "[threads]") {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Particles<double> p;
+  for (int k = 0; k < 5000; ++k) {
+    p.add(Vec3<double>(u(rng), u(rng), u(rng)), 1e-3, 2500.0, Motion::free,
+          Vec3<double>(u(rng), u(rng), u(rng)));
+    p.f.back() = Vec3<double>(u(rng), u(rng), u(rng)) * 1e-4;
+    p.torque.back() = Vec3<double>(u(rng), u(rng), u(rng)) * 1e-8;
+  }
+  const double dt = 1e-5;
+  Particles<double> plain = p;
+  VelocityVerlet<double>::first_half(plain, dt);
+  for (int threads : {1, 2, 3}) {
+    Particles<double> q = p;
+    std::vector<int> seen(q.size(), 0);
+    std::vector<Vec3<double>> x_then(q.size());
+    VelocityVerlet<double>::first_half(q, dt, threads, Rotation::on,
+                                       [&](std::size_t begin, std::size_t end) {
+                                         for (std::size_t k = begin; k < end; ++k) {
+                                           ++seen[k];
+                                           x_then[k] = q.x[k];
+                                         }
+                                       });
+    CHECK(std::count(seen.begin(), seen.end(), 1) == long(q.size()));
+    CHECK(std::memcmp(q.x.data(), plain.x.data(), q.size() * sizeof(Vec3<double>)) == 0);
+    CHECK(std::memcmp(q.v.data(), plain.v.data(), q.size() * sizeof(Vec3<double>)) == 0);
+    CHECK(std::memcmp(q.w.data(), plain.w.data(), q.size() * sizeof(Vec3<double>)) == 0);
+    CHECK(std::memcmp(x_then.data(), plain.x.data(), q.size() * sizeof(Vec3<double>)) == 0);
+  }
+}

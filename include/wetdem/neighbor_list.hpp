@@ -180,6 +180,36 @@ private:
   mutable std::vector<std::vector<std::uint32_t>> ghosts_;
 };
 
+/// The skin criterion of NeighborList::needs_rebuild over ranges of particles, from any number
+/// of threads at once (NeighborList::travel_check). Decided from the start (rebuild() true, the
+/// ranges not read) when the particle count changed or walls moved half the skin.
+template <class T> class TravelCheck {
+public:
+  TravelCheck(const Vec3<T>* x, const Vec3<T>* reference, T limit2)
+      : x_(x), ref_(reference), limit2_(limit2), moved_(x == nullptr) {}
+  TravelCheck(const TravelCheck&) = delete;
+  TravelCheck& operator=(const TravelCheck&) = delete;
+
+  /// Checks particles [begin, end) (their positions as they are now).
+  void operator()(std::size_t begin, std::size_t end) {
+    if (moved_.load(std::memory_order_relaxed))
+      return;
+    for (std::size_t k = begin; k < end; ++k)
+      if ((x_[k] - ref_[k]).squaredNorm() > limit2_) {
+        moved_.store(true, std::memory_order_relaxed);
+        return;
+      }
+  }
+  /// Whether some particle moved too far (after every range was checked).
+  bool rebuild() const { return moved_.load(std::memory_order_relaxed); }
+
+private:
+  const Vec3<T>* x_;
+  const Vec3<T>* ref_;
+  T limit2_;
+  std::atomic<bool> moved_;
+};
+
 template <class Model, class Domain = Box<typename Model::scalar>> class NeighborList {
 public:
   using T = typename Model::scalar;
@@ -231,21 +261,21 @@ public:
   /// True when the list may miss a pair: some particle moved more than skin/2 since the last
   /// rebuild (minus `extra_travel`, how far walls moved), or the particle count changed.
   bool needs_rebuild(const Particles<T>& p, T extra_travel = T(0), int threads = 1) const {
-    if (p.size() != reference_.size())
-      return true;
+    TravelCheck<T> check = travel_check(p, extra_travel);
+    if (!check.rebuild())
+      detail::for_shares(p.size(), detail::usable_threads(threads),
+                         [&](std::size_t begin, std::size_t end) { check(begin, end); });
+    return check.rebuild();
+  }
+  /// needs_rebuild() in pieces, for a pass over the particles that runs anyway (the integrator's:
+  /// VelocityVerlet::first_half's `then`), which saves a sweep through the positions and, on
+  /// several threads, a parallel region. Call it on every particle's range after the positions
+  /// are final, then ask rebuild().
+  TravelCheck<T> travel_check(const Particles<T>& p, T extra_travel = T(0)) const {
     const T limit = T(0.5) * skin_ - extra_travel;
-    if (limit <= T(0))
-      return true;
-    const T limit2 = limit * limit;
-    const Vec3<T>* const x = p.x.data();
-    const Vec3<T>* const ref = reference_.data();
-    std::atomic<bool> moved{false};
-    detail::for_shares(p.size(), detail::usable_threads(threads),
-                       [&](std::size_t begin, std::size_t end) {
-                         if (moved_beyond(x, ref, begin, end, limit2))
-                           moved.store(true, std::memory_order_relaxed);
-                       });
-    return moved.load(std::memory_order_relaxed);
+    if (p.size() != reference_.size() || limit <= T(0))
+      return TravelCheck<T>(nullptr, nullptr, T(0));
+    return TravelCheck<T>(p.x.data(), reference_.data(), limit * limit);
   }
 
   /// Wraps periodic positions, bins particles and rebuilds the list, carrying history over. The
@@ -346,16 +376,6 @@ private:
     write_touching_first(p, dom, cand, nt);
     // old_ keeps its entries (overwritten at the next rebuild), so that resizing it then does
     // not clear memory first.
-  }
-
-  /// Whether a particle of [begin, end) is farther than sqrt(limit2) from its position at the
-  /// last rebuild.
-  static bool moved_beyond(const Vec3<T>* x, const Vec3<T>* ref, std::size_t begin, std::size_t end,
-                           T limit2) {
-    for (std::size_t k = begin; k < end; ++k)
-      if ((x[k] - ref[k]).squaredNorm() > limit2)
-        return true;
-    return false;
   }
 
   /// Writes the new list (entry e < cand.size(): candidate e; after them the kept bonded old

@@ -108,24 +108,25 @@ public:
   /// through raw pointers held as locals (weights()): through the vectors the compiler must
   /// assume that each store may change gravity or the arrays' pointers.
   void reset_forces(const vec& gravity, int threads = 1, Rotation rotation = Rotation::on) {
+    detail::for_shares(
+        size(), detail::usable_threads(threads),
+        [&](std::size_t begin, std::size_t end) { reset_forces(gravity, begin, end, rotation); });
+  }
+  /// reset_forces() of particles [begin, end) only (from a pass that visits them anyway:
+  /// VelocityVerlet::first_half's `then`).
+  void reset_forces(const vec& gravity, std::size_t begin, std::size_t end,
+                    Rotation rotation = Rotation::on) {
     static_assert(sizeof(vec) == 3 * sizeof(T), "3-vectors stored as three scalars");
-    const std::size_t n = size();
-    if (n == 0)
+    if (begin >= end)
       return;
     // + 0 turns a -0 component into +0: every force sum then starts from +0 or a nonzero value
     // and is never -0, so adding a zero contribution leaves it bitwise unchanged (the lane
     // kernels of normal-only models add the zeros of pairs that do not touch in a block where
     // another does, and which pairs share a block depends on the threads' shares).
     const T g[3] = {gravity[0] + T(0), gravity[1] + T(0), gravity[2] + T(0)};
-    const T* const mass = m.data();
-    const T* const inv = inv_m.data();
-    vec* const force = f.data();
-    T* const turn = rotation == Rotation::on ? torque[0].data() : nullptr;
-    detail::for_shares(n, detail::usable_threads(threads), [&](std::size_t begin, std::size_t end) {
-      weights(force, mass, inv, g, begin, end);
-      if (turn)
-        std::fill(turn + 3 * begin, turn + 3 * end, T(0));
-    });
+    weights(f.data(), m.data(), inv_m.data(), g, begin, end);
+    if (rotation == Rotation::on)
+      std::fill(torque[0].data() + 3 * begin, torque[0].data() + 3 * end, T(0));
   }
 
   /// Reorders storage: afterwards slot k holds what slot order[k] held. Ids move with particles.

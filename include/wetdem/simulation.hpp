@@ -118,11 +118,21 @@ public:
     wall_events_.clear();
     if (!primed_) {
       check_time_step();
+      reset_forces();
       compute_forces(true, T(0));
     }
-    VelocityVerlet<T>::first_half(particles_, params_.dt, params_.threads, Model::rotation);
+    // Walls move first (they do not depend on the particles): the skin check then knows their
+    // travel, and runs with the force reset in the integrator's pass, chunk by chunk (fused:
+    // one sweep and one parallel region instead of three).
     walls_.move(params_.dt);
-    const bool rebuild = neighbors_.needs_rebuild(particles_, walls_.travel(), params_.threads);
+    TravelCheck<T> travel = neighbors_.travel_check(particles_, walls_.travel());
+    VelocityVerlet<T>::first_half(particles_, params_.dt, params_.threads, Model::rotation,
+                                  [&](std::size_t begin, std::size_t end) {
+                                    travel(begin, end);
+                                    particles_.reset_forces(params_.gravity, begin, end,
+                                                            Model::rotation);
+                                  });
+    const bool rebuild = travel.rebuild();
     if (rebuild) {
       // Slots of events recorded before a rebuild would point at the wrong contacts.
       pair_events_.clear();
@@ -202,12 +212,15 @@ private:
     }
   }
 
-  /// Forces at the current positions; events are appended to this step's lists and handed to
-  /// the liquid policy.
+  void reset_forces() {
+    particles_.reset_forces(params_.gravity, params_.threads, Model::rotation);
+  }
+
+  /// Forces at the current positions, added to the reset ones (gravity); events are appended to
+  /// this step's lists and handed to the liquid policy.
   void compute_forces(bool rebuild, T dt) {
     if (rebuild)
       detect();
-    particles_.reset_forces(params_.gravity, params_.threads, Model::rotation);
     const std::size_t pair_seen = pair_events_.size(), wall_seen = wall_events_.size();
     evaluate_pairs(model_, particles_, neighbors_, domain_, dt, pair_events_, pair_buffers_,
                    params_.threads);

@@ -7,6 +7,9 @@
 /// them with their prescribed velocity. Every update is per particle, so `threads` (OpenMP) splits
 /// the particles without changing any result.
 
+#include <algorithm>
+#include <type_traits>
+
 #include "detail/parallel.hpp"
 #include "particles.hpp"
 
@@ -16,7 +19,7 @@ namespace wetdem {
 /// torques) spins are left alone instead of being kicked by zero torques.
 template <class T = double> struct VelocityVerlet {
   static void kick(Particles<T>& p, T h, int threads = 1, Rotation rotation = Rotation::on) {
-    sweep<false>(p, h, T(0), threads, rotation);
+    sweep<false>(p, h, T(0), threads, rotation, NoThen{});
   }
   static void drift(Particles<T>& p, T dt, int threads = 1) {
     Vec3<T>* const x = p.x.data();
@@ -27,7 +30,16 @@ template <class T = double> struct VelocityVerlet {
   /// kick(dt/2) then drift(dt), fused into one pass over the particles (the same arithmetic per
   /// particle, so the same result, with one sweep through memory instead of two).
   static void first_half(Particles<T>& p, T dt, int threads = 1, Rotation rotation = Rotation::on) {
-    sweep<true>(p, T(0.5) * dt, dt, threads, rotation);
+    first_half(p, dt, threads, rotation, NoThen{});
+  }
+  /// The same, with then(begin, end) called on every range of particles right after the pass
+  /// updated it, on the thread that did, while the range is in its cache: for per-particle work
+  /// that follows the drift in the step (the driver's skin check and force reset), without
+  /// another sweep through memory or, on several threads, another parallel region. Ranges are
+  /// disjoint, and on several threads then() runs on several at once.
+  template <class Then>
+  static void first_half(Particles<T>& p, T dt, int threads, Rotation rotation, const Then& then) {
+    sweep<true>(p, T(0.5) * dt, dt, threads, rotation, then);
   }
   static void second_half(Particles<T>& p, T dt, int threads = 1,
                           Rotation rotation = Rotation::on) {
@@ -35,24 +47,39 @@ template <class T = double> struct VelocityVerlet {
   }
 
 private:
+  struct NoThen {
+    void operator()(std::size_t, std::size_t) const {}
+  };
+  /// Particles per range handed to a `then`: what the pass and the driver's then() touch of 2048
+  /// particles (350 KB) is still in the core's L2 cache when then() runs.
+  static constexpr std::size_t then_chunk = 2048;
+
   /// One pass over the particles: kicks by h (spins too with Rotation::on), then with Drift moves
   /// by dt. The rotation is turned into a template argument here, once per pass.
-  template <bool Drift>
-  static void sweep(Particles<T>& p, T h, T dt, int threads, Rotation rotation) {
+  template <bool Drift, class Then>
+  static void sweep(Particles<T>& p, T h, T dt, int threads, Rotation rotation, const Then& then) {
     if (rotation == Rotation::on)
-      pass<true, Drift>(p, h, dt, threads);
+      pass<true, Drift>(p, h, dt, threads, then);
     else
-      pass<false, Drift>(p, h, dt, threads);
+      pass<false, Drift>(p, h, dt, threads, then);
   }
-  template <bool Spin, bool Drift>
-  static void pass(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads) {
+  template <bool Spin, bool Drift, class Then>
+  static void pass(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads, const Then& then) {
     using V = Vec3<T>;
     V *const x = p.x.data(), *const v = p.v.data(), *const w = p.w.data();
     const V *const f = p.f.data(), *const torque = p.torque.data();
     const T *const inv_m = p.inv_m.data(), *const inv_I = p.inv_I.data();
     detail::for_shares(p.size(), detail::usable_threads(threads),
                        [&](std::size_t begin, std::size_t end) {
-                         range<Spin, Drift>(x, v, w, f, torque, inv_m, inv_I, h, dt, begin, end);
+                         if constexpr (std::is_same_v<Then, NoThen>) {
+                           range<Spin, Drift>(x, v, w, f, torque, inv_m, inv_I, h, dt, begin, end);
+                         } else {
+                           for (std::size_t b = begin; b < end; b += then_chunk) {
+                             const std::size_t e = std::min(end, b + then_chunk);
+                             range<Spin, Drift>(x, v, w, f, torque, inv_m, inv_I, h, dt, b, e);
+                             then(b, e);
+                           }
+                         }
                        });
   }
   /// One pass over particles [begin, end), on the arrays as locals: through the store (variables
