@@ -205,11 +205,14 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
         wrong += inc.skip(t, true)[a] != !owned_by(Index(a), t);
       }
     }
+    bool chained = true; // every share's ghosts in the share just before it
     for (int u = 0; u < threads; ++u) {
       std::vector<std::uint32_t> expected;
       for (std::size_t k = 0; k < bounds[std::size_t(u)]; ++k)
-        if (owned_by(pairs.i[k], u) || owned_by(pairs.j[k], u))
+        if (owned_by(pairs.i[k], u) || owned_by(pairs.j[k], u)) {
           expected.push_back(std::uint32_t(k));
+          chained = chained && k >= bounds[std::size_t(u) - 1];
+        }
       wrong += inc.ghosts(u) != expected;
       ghosts += expected.size();
 #if WETDEM_HAS_LANES
@@ -250,6 +253,13 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
 #endif
     }
     CHECK(wrong == 0);
+    CHECK(inc.ghosts_chained() == chained);
+    // An empty share leaves its successor's ghosts two shares back: that split is not chained
+    // (the kernel then waits at a barrier); two shares always are.
+    if (split == uneven)
+      CHECK(!chained);
+    if (threads == 2)
+      CHECK(chained);
     CHECK(marked > 0);
     CHECK(ghosts > 0);
 #if WETDEM_HAS_LANES

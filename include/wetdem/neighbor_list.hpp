@@ -140,11 +140,19 @@ struct PairIncidence {
         if (share_of(entry[q]) != last)
           ghosts_[last].push_back(entry[q]);
     }
-    for (auto& g : ghosts_) { // a pair whose two particles both belong to the thread: once
+    chained_ = true;
+    for (std::size_t t = 0; t < nt; ++t) { // a pair whose two particles both belong to t: once
+      auto& g = ghosts_[t];
       std::sort(g.begin(), g.end());
       g.erase(std::unique(g.begin(), g.end()), g.end());
+      if (t > 0 && !g.empty() && g.front() < bounds_[t - 1])
+        chained_ = false;
     }
   }
+  /// Whether every share's ghosts lie in the share just before it (the last split(); true of
+  /// most splits of a list in cell order). The threaded kernel then lets each thread start its
+  /// own share once the copy of its ghosts is taken, instead of waiting for all threads.
+  bool ghosts_chained() const { return chained_; }
   /// A number no other split() gave, of any incidence: what was derived from this split (the
   /// threaded kernel's copies of the ghosts' pairs, the lane kernel's halos and owned runs) is
   /// still valid while it is the same.
@@ -175,6 +183,7 @@ private:
     return ++last;
   }
   mutable std::size_t split_id_ = 0;
+  mutable bool chained_ = true;
   mutable std::vector<std::size_t> bounds_;
   mutable std::vector<std::uint8_t> straddle_, skip_;
   mutable std::vector<std::vector<std::uint32_t>> ghosts_;

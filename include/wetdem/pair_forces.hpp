@@ -2,8 +2,10 @@
 /// \file pair_forces.hpp
 /// Contact-law evaluation over a pair list: the per-contact loop of every step.
 
+#include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <type_traits>
 #include <vector>
 
@@ -210,6 +212,10 @@ template <class T, class Sink> struct PairForceBuffers {
 
 namespace detail {
 
+struct alignas(64) ReadyFlag {
+  std::atomic<std::uint64_t> epoch{0};
+};
+
 /// The shares' copies of their ghosts (PairIncidence::ghosts), one per share, with the split
 /// they were taken for: the calling thread's, taken by the thread that opens the parallel region
 /// and shared with its team (so that two scenes run from two threads of a user's program keep
@@ -217,12 +223,17 @@ namespace detail {
 template <class State> struct GhostCopies {
   std::vector<PairList<State>> lists;
   std::vector<std::size_t> split; ///< PairIncidence::split_id of each list's pairs
+  /// Per share: the region (epoch) whose copy of the share's ghosts is complete; each on a cache
+  /// line of its own.
+  std::unique_ptr<ReadyFlag[]> ready;
+  std::uint64_t epoch = 0; ///< the current region's number
 };
 template <class State> GhostCopies<State>& ghost_copies(int shares) {
   static thread_local GhostCopies<State> copies;
   if (copies.lists.size() < std::size_t(shares)) {
     copies.lists.resize(std::size_t(shares));
     copies.split.resize(std::size_t(shares), 0);
+    copies.ready.reset(new ReadyFlag[std::size_t(shares)]);
   }
   return copies;
 }
@@ -255,12 +266,23 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
       for (std::size_t q = 0; q < ghosts.size(); ++q)
         copy.state[q] = list.state[ghosts[q]];
     }
+    copies.ready[t].epoch.store(copies.epoch, std::memory_order_release);
   });
 }
 
+/// Waits until the copy of share t's ghosts for this region is complete.
+template <class State> void wait_for_ghosts(const GhostCopies<State>& copies, int t) {
+  if (t == 0)
+    return; // share 0 has no ghosts, and no one copies them
+  while (copies.ready[std::size_t(t)].epoch.load(std::memory_order_acquire) != copies.epoch)
+    cpu_relax();
+}
+
 /// The threaded kernel's parallel region. Each thread, for its shares t: prepare(t) (the lane
-/// kernel packs what the share reads) and copy_ghosts (of share t + 1), all before one barrier,
-/// so before any thread writes history; then each share's ghosts (events dropped; adding only to
+/// kernel packs what the share reads) and copy_ghosts (of share t + 1), all before any thread
+/// writes history (a barrier, or with chained ghosts, PairIncidence::ghosts_chained, each share
+/// waiting for its own ghosts' copy alone: at a barrier both threads waited for the slower, 3-6
+/// us per step); then each share's ghosts (events dropped; adding only to
 /// the straddling particles the share owns, or to the share's own store) and its own slots
 /// (history kept, events to its sink), timed for the balance; then, after a second barrier,
 /// finish(t) (the lane kernel writes back the sums the share owns). run(t, list, begin, end,
@@ -270,6 +292,11 @@ template <class State, class T, class Sink, class Prepare, class Run, class Fini
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
                  int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
+  ++ghost_copy.epoch;
+  // With chained ghosts the history a copy reads is written only by the copying thread itself,
+  // after it copied: each thread then waits only for its own ghosts' copy (two threads: thread
+  // 0 does not wait at all). Otherwise every copy must be taken before anyone writes history.
+  const bool chained = inc.ghosts_chained();
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nt)
 #endif
@@ -277,9 +304,13 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
     each_share(nt, prepare);
     copy_ghosts(list, inc, nt, ghost_copy);
 #ifdef _OPENMP
+    if (!chained) {
 #pragma omp barrier
+    }
 #endif
     each_share(nt, [&](int t) {
+      if (chained)
+        wait_for_ghosts(ghost_copy, t);
       const double start = wall_seconds();
       PairList<State>& ghosts = ghost_copy.lists[std::size_t(t)];
       NoEvents dropped;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstddef>
+#include <thread>
 #include <vector>
 
 #include "../config.hpp"
@@ -119,6 +120,17 @@ WETDEM_INLINE WETDEM_PREFETCHW void writing_pass(std::size_t begin, std::size_t 
   }
   for (; k < end; ++k)
     body(k);
+}
+
+/// A pause in a spin-wait loop (lets the core's sibling run, and saves power).
+inline void cpu_relax() {
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+  __builtin_ia32_pause();
+#elif (defined(__GNUC__) || defined(__clang__)) && defined(__aarch64__)
+  __asm__ __volatile__("yield");
+#else
+  std::this_thread::yield();
+#endif
 }
 
 /// Seconds on a steady clock (for timing threads' shares).
