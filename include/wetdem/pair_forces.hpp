@@ -223,9 +223,9 @@ struct alignas(64) ReadyFlag {
 template <class State> struct GhostCopies {
   std::vector<PairList<State>> lists;
   std::vector<std::size_t> split; ///< PairIncidence::split_id of each list's pairs
-  /// Per share: the region (epoch) whose copy of the share's ghosts is complete; each on a cache
-  /// line of its own.
-  std::unique_ptr<ReadyFlag[]> ready;
+  /// Per share, each on a cache line of its own: the region (epoch) whose copy of the share's
+  /// ghosts is complete (ready), and whose evaluation of the share is (done).
+  std::unique_ptr<ReadyFlag[]> ready, done;
   std::uint64_t epoch = 0; ///< the current region's number
 };
 template <class State> GhostCopies<State>& ghost_copies(int shares) {
@@ -234,6 +234,7 @@ template <class State> GhostCopies<State>& ghost_copies(int shares) {
     copies.lists.resize(std::size_t(shares));
     copies.split.resize(std::size_t(shares), 0);
     copies.ready.reset(new ReadyFlag[std::size_t(shares)]);
+    copies.done.reset(new ReadyFlag[std::size_t(shares)]);
   }
   return copies;
 }
@@ -270,11 +271,9 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
   });
 }
 
-/// Waits until the copy of share t's ghosts for this region is complete.
-template <class State> void wait_for_ghosts(const GhostCopies<State>& copies, int t) {
-  if (t == 0)
-    return; // share 0 has no ghosts, and no one copies them
-  while (copies.ready[std::size_t(t)].epoch.load(std::memory_order_acquire) != copies.epoch)
+/// Waits until `flag` is set for the current region.
+inline void wait_for(const ReadyFlag& flag, std::uint64_t epoch) {
+  while (flag.epoch.load(std::memory_order_acquire) != epoch)
     cpu_relax();
 }
 
@@ -284,8 +283,10 @@ template <class State> void wait_for_ghosts(const GhostCopies<State>& copies, in
 /// waiting for its own ghosts' copy alone: at a barrier both threads waited for the slower, 3-6
 /// us per step); then each share's ghosts (events dropped; adding only to
 /// the straddling particles the share owns, or to the share's own store) and its own slots
-/// (history kept, events to its sink), timed for the balance; then, after a second barrier,
-/// finish(t) (the lane kernel writes back the sums the share owns). run(t, list, begin, end,
+/// (history kept, events to its sink), timed for the balance; then finish(t, await), where
+/// await(u) waits until share u is evaluated (the lane kernel writes back its range, first the
+/// particles its own store sums, then each other owner's once that owner is done: no barrier
+/// that held every thread until the slowest finished). run(t, list, begin, end,
 /// events, skip) evaluates slots of a list for share t; a kernel that adds to the particles
 /// themselves must add to none that skip flags.
 template <class State, class T, class Sink, class Prepare, class Run, class Finish>
@@ -309,8 +310,8 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
     }
 #endif
     each_share(nt, [&](int t) {
-      if (chained)
-        wait_for_ghosts(ghost_copy, t);
+      if (chained && t > 0) // share 0 has no ghosts
+        wait_for(ghost_copy.ready[std::size_t(t)], ghost_copy.epoch);
       const double start = wall_seconds();
       PairList<State>& ghosts = ghost_copy.lists[std::size_t(t)];
       NoEvents dropped;
@@ -323,11 +324,11 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
       if (begin < end)
         run(t, list, begin, end, local, inc.skip(t, false));
       b.balance.record(t, wall_seconds() - start, end - begin);
+      ghost_copy.done[std::size_t(t)].epoch.store(ghost_copy.epoch, std::memory_order_release);
     });
-#ifdef _OPENMP
-#pragma omp barrier
-#endif
-    each_share(nt, finish);
+    each_share(nt, [&](int t) {
+      finish(t, [&](int u) { wait_for(ghost_copy.done[std::size_t(u)], ghost_copy.epoch); });
+    });
   }
 }
 
@@ -404,8 +405,10 @@ void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidenc
 
 /// The four-pair kernel on nt threads (pair_region): each share's thread packs its range of the
 /// particles and its halo into the share's own store (LaneShare), evaluates its ghosts and
-/// slots there, adding to both particles of every pair, and, after the second barrier, writes
-/// back its range, each particle from its owner's store. The owner's record sums exactly the
+/// slots there, adding to both particles of every pair, and then writes back its range, each
+/// particle from its owner's store once the owner is done (its own store's first). No thread
+/// reads another's range of forces meanwhile: a pack reads the forces of its own range and of
+/// halo particles its share owns, which no other thread writes. The owner's record sums exactly the
 /// particle's pairs, in list order (the ghosts, which are its pairs in earlier shares, before
 /// the share's own); what a store gathers for a particle another share owns is never read.
 /// Each thread writes only its own range: written back by their owners, the particles of
@@ -439,10 +442,16 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
           const std::uint8_t*) {
         lane_kernel(model, p, pairs, box, shares[std::size_t(t)].store, begin, end, dt, events);
       },
-      [&](int t) {
+      [&](int t, const auto& await) {
         const LaneShare& sh = shares[std::size_t(t)];
         for (std::size_t q = 0; q < sh.runs.size(); ++q)
-          shares[std::size_t(sh.owner[q])].store.unpack(p, sh.runs[q].begin, sh.runs[q].end);
+          if (sh.owner[q] == t)
+            sh.store.unpack(p, sh.runs[q].begin, sh.runs[q].end);
+        for (std::size_t q = 0; q < sh.runs.size(); ++q)
+          if (sh.owner[q] != t) {
+            await(sh.owner[q]);
+            shares[std::size_t(sh.owner[q])].store.unpack(p, sh.runs[q].begin, sh.runs[q].end);
+          }
       });
 }
 #endif
@@ -506,7 +515,7 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
             const std::uint8_t* skip) {
           detail::pair_range<true>(model, p, pairs, dom, begin, end, dt, events, skip);
         },
-        [](int) {});
+        [](int, const auto&) {});
   b.balance.update();
   for (const Sink& local : b.sinks)
     sink.append(local);
