@@ -490,3 +490,47 @@ TEST_CASE("wet frictional cluster conserves linear and angular momentum", "[coll
   CHECK(run.bridged_apart_steps > 1000);
   CHECK(run.bridges_ruptured > 0);
 }
+
+// Velocity Verlet under a constant force is exact: from rest, v(t) = g t and z(t) = z0 + g t^2
+// / 2 after any number of steps, the first included (whose kick needs gravity in the forces
+// before anything moves). And invalidate() recomputes the forces at the same positions: an
+// undamped frictionless collision (forces of positions alone) stepped with it in between ends
+// where one stepped without it does. (With damping it would not: a step's forces see the
+// half-step velocities, the recomputed ones the full-step velocities.)
+TEST_CASE("the driver's first step falls with gravity and invalidate() changes no force",
+          "[collision]") {
+  using Model = wetdem::ContactModel<Normal>;
+  using Sim = wetdem::Simulation<Model>;
+  Sim::Params params;
+  params.dt = 1e-5;
+  params.gravity = V3(0.0, 0.0, -9.81);
+  Sim fall(Model{Normal(Normal::Params{120.0, 5e-3})}, params, wetdem::Box<>());
+  fall.particles().add(V3(0.0, 0.0, 0.01), 1e-3, kRho);
+  fall.step();
+  fall.step();
+  const double t = 2 * params.dt;
+  CHECK(fall.particles().v[0][2] == Approx(-9.81 * t).epsilon(1e-12));
+  CHECK(fall.particles().x[0][2] == Approx(0.01 - 0.5 * 9.81 * t * t).epsilon(1e-12));
+
+  params.gravity = V3::Zero();
+  params.dt = analytic(120.0, 5e-3, 0.5 * sphere_mass(1e-3)).t_c / 50.0;
+  auto pair = [&] {
+    Sim sim(Model{Normal(Normal::Params{120.0, 0.0})}, params, wetdem::Box<>());
+    sim.particles().add(V3(-1.02e-3, 0.0, 0.0), 1e-3, kRho, wetdem::Motion::free,
+                        V3(0.1, 0.0, 0.0));
+    sim.particles().add(V3(1.02e-3, 0.0, 0.0), 1e-3, kRho, wetdem::Motion::free,
+                        V3(-0.1, 0.0, 0.0));
+    return sim;
+  };
+  Sim plain = pair(), again = pair();
+  for (int s = 0; s < 30; ++s) {
+    plain.step();
+    again.step();
+    again.invalidate();
+  }
+  for (int a = 0; a < 2; ++a) {
+    CHECK(again.particles().x[a][0] == Approx(plain.particles().x[a][0]).epsilon(1e-12));
+    CHECK(again.particles().v[a][0] == Approx(plain.particles().v[a][0]).epsilon(1e-12));
+  }
+  CHECK(plain.particles().v[0][0] < 0.09); // they touched
+}

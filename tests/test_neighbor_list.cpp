@@ -468,5 +468,10 @@ TEST_CASE("a rebuild is due once a particle travelled half the skin, less the wa
   p.x[mover] = start;
   CHECK(due(0.5 * skin)); // walls alone moved half the skin
   p.add(V3(5e-3, 5e-3, 5e-3), 0.3e-3, 2000.0);
-  CHECK(due(0.0)); // a new particle is in no list
+  CHECK(due(0.0));  // a new particle is in no list
+  Particles<> none; // an empty scene never needs a rebuild once listed
+  NeighborList<Dry> empty(skin);
+  empty.rebuild(none, box);
+  CHECK(!empty.needs_rebuild(none));
+  CHECK(!empty.travel_check(none).rebuild());
 }

@@ -508,6 +508,39 @@ TEST_CASE("shares moved by the balance leave the forces bitwise unchanged", "[th
   }
 }
 
+TEST_CASE("splits with and without chained ghosts give the serial kernel's bits", "[threads]") {
+  // Four shares, one of them empty, so that ghosts reach two shares back (the kernel then waits
+  // at a barrier before any history is written), and two shares (chained: each thread waits for
+  // its own ghosts' copy alone); several calls, so history carries over; both kernels.
+  WetTwin w(9, 2000, 0.016);
+  const std::size_t n = w.threaded.pairs().size();
+  const std::vector<std::size_t> four{0, n / 4, n / 4, 3 * n / 4, n}, two{0, 3 * n / 5, n};
+  for (const auto& split : {four, two}) {
+    const int threads = int(split.size()) - 1;
+    WetTwin t(9, 2000, 0.016);
+    for (int call = 0; call < 4; ++call) {
+      detail::lanes_enabled() = call != 2;
+      t.p.reset_forces(Vec3<double>(0, 0, -9.81));
+      t.q.reset_forces(Vec3<double>(0, 0, -9.81));
+      const PairIncidence& inc = t.threaded.incidence(t.q.size());
+      inc.split(split);
+      CHECK(inc.ghosts_chained() == (threads == 2));
+      evaluate_pairs(t.model, t.p, t.serial.pairs(), t.box, 1e-5, t.ev_serial);
+      evaluate_pairs(t.model, t.q, t.threaded, t.box, 1e-5, t.ev_threaded, t.buffers, threads);
+      CHECK(std::memcmp(t.p.f.data(), t.q.f.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
+      CHECK(std::memcmp(t.p.torque.data(), t.q.torque.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
+    }
+    detail::lanes_enabled() = true;
+    const auto &a = t.serial.pairs(), &b = t.threaded.pairs();
+    std::size_t different = 0;
+    for (std::size_t k = 0; k < a.size(); ++k)
+      different += std::memcmp(std::get<2>(a.state[k]).spring.data(),
+                               std::get<2>(b.state[k]).spring.data(), 3 * sizeof(double)) != 0;
+    CHECK(different == 0);
+    CHECK(t.ev_serial.size() == t.ev_threaded.size());
+  }
+}
+
 TEST_CASE("the threaded kernel measures its threads for the balance", "[threads]") {
   // Sixteen two-thread evaluations close one window of the balance, on the lane kernel's path
   // and on the one-pair path.

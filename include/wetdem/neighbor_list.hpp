@@ -149,9 +149,10 @@ struct PairIncidence {
         chained_ = false;
     }
   }
-  /// Whether every share's ghosts lie in the share just before it (the last split(); true of
-  /// most splits of a list in cell order). The threaded kernel then lets each thread start its
-  /// own share once the copy of its ghosts is taken, instead of waiting for all threads.
+  /// Whether every share's ghosts lie in the share just before it (the last split(); always
+  /// with two shares; with three or more thin shares a particle's pairs often reach two shares
+  /// back). The threaded kernel then lets each thread start its own share once the copy of its
+  /// ghosts is taken, instead of waiting for all threads.
   bool ghosts_chained() const { return chained_; }
   /// A number no other split() gave, of any incidence: what was derived from this split (the
   /// threaded kernel's copies of the ghosts' pairs, the lane kernel's halos and owned runs) is
@@ -194,8 +195,9 @@ private:
 /// ranges not read) when the particle count changed or walls moved half the skin.
 template <class T> class TravelCheck {
 public:
-  TravelCheck(const Vec3<T>* x, const Vec3<T>* reference, T limit2)
-      : x_(x), ref_(reference), limit2_(limit2), moved_(x == nullptr) {}
+  /// decided: the answer is already "rebuild" (no range is read).
+  TravelCheck(const Vec3<T>* x, const Vec3<T>* reference, T limit2, bool decided = false)
+      : x_(x), ref_(reference), limit2_(limit2), moved_(decided) {}
   TravelCheck(const TravelCheck&) = delete;
   TravelCheck& operator=(const TravelCheck&) = delete;
 
@@ -283,7 +285,7 @@ public:
   TravelCheck<T> travel_check(const Particles<T>& p, T extra_travel = T(0)) const {
     const T limit = T(0.5) * skin_ - extra_travel;
     if (p.size() != reference_.size() || limit <= T(0))
-      return TravelCheck<T>(nullptr, nullptr, T(0));
+      return TravelCheck<T>(nullptr, nullptr, T(0), true);
     return TravelCheck<T>(p.x.data(), reference_.data(), limit * limit);
   }
 

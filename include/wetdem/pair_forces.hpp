@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
@@ -239,8 +240,9 @@ template <class State> GhostCopies<State>& ghost_copies(int shares) {
   return copies;
 }
 
-/// Copies the ghosts of every share with their history as it is now: called before the
-/// region's barrier, ahead of any thread writing history in its own share, so that evaluating
+/// Copies the ghosts of every share with their history as it is now: called ahead of any
+/// thread writing the history the copies read (before the region's barrier, or with chained
+/// ghosts by the one thread that writes it, before it does), so that evaluating
 /// the copies later changes nothing of the real list and sees the history the pairs' own
 /// threads see. The ghosts of share t lie in earlier shares, mostly in share t - 1, whose
 /// thread copies them: it wrote their history in the last step, so it reads its own cache
@@ -271,10 +273,17 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
   });
 }
 
-/// Waits until `flag` is set for the current region.
+/// Waits until `flag` is set for the current region: spinning for a while, then yielding the
+/// CPU, so that with more threads than CPUs a thread waiting for one that lost its CPU does not
+/// hold its own for a whole time slice (three threads on two CPUs took 4.9 times as long
+/// without the yield).
 inline void wait_for(const ReadyFlag& flag, std::uint64_t epoch) {
-  while (flag.epoch.load(std::memory_order_acquire) != epoch)
-    cpu_relax();
+  for (int spins = 0; flag.epoch.load(std::memory_order_acquire) != epoch; ++spins) {
+    if (spins < 2000)
+      cpu_relax();
+    else
+      std::this_thread::yield();
+  }
 }
 
 /// The threaded kernel's parallel region. Each thread, for its shares t: prepare(t) (the lane
@@ -310,7 +319,9 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
     }
 #endif
     each_share(nt, [&](int t) {
-      if (chained && t > 0) // share 0 has no ghosts
+      // Share 0 has no ghosts. The wait also orders this share's write-back after the pack of
+      // share t - 1, whose sums' last wide load stops short of this share's range (LaneStore).
+      if (chained && t > 0)
         wait_for(ghost_copy.ready[std::size_t(t)], ghost_copy.epoch);
       const double start = wall_seconds();
       PairList<State>& ghosts = ghost_copy.lists[std::size_t(t)];
@@ -406,9 +417,10 @@ void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidenc
 /// The four-pair kernel on nt threads (pair_region): each share's thread packs its range of the
 /// particles and its halo into the share's own store (LaneShare), evaluates its ghosts and
 /// slots there, adding to both particles of every pair, and then writes back its range, each
-/// particle from its owner's store once the owner is done (its own store's first). No thread
-/// reads another's range of forces meanwhile: a pack reads the forces of its own range and of
-/// halo particles its share owns, which no other thread writes. The owner's record sums exactly the
+/// particle from its owner's store once the owner is done (its own store's first). No pack
+/// reads a force another thread writes back first: a pack reads the forces of its own range
+/// and of the halo particles its share owns, which their range's thread writes back only after
+/// waiting for this share to be done. The owner's record sums exactly the
 /// particle's pairs, in list order (the ghosts, which are its pairs in earlier shares, before
 /// the share's own); what a store gathers for a particle another share owns is never read.
 /// Each thread writes only its own range: written back by their owners, the particles of
@@ -469,7 +481,7 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
 /// particle whose pairs straddle shares (PairIncidence::straddling: those near a share's
 /// boundary, a thin slice of the particles in cell order) belongs to the thread of its last
 /// share, which first evaluates again the particle's pairs in earlier shares (on a copy of their
-/// history taken before any thread writes it, PairIncidence::ghosts) and then its own, so that it
+/// history taken before their thread writes it, PairIncidence::ghosts) and then its own, so that it
 /// too sums all its pairs in list order, with nothing stored for another thread to read (the
 /// lane kernels sum each share on the share's own copy of the particles it reads and write back
 /// the particles it owns: detail::LaneShare). Every

@@ -92,11 +92,17 @@ struct LaneStore {
   /// spin the angular velocity and the torque so far. One four-double load per 3-vector (its
   /// fourth double, the next particle's first, is replaced) for all but the store's last
   /// particle, so one store per record instead of three (dry kernel 1.4-3.3 % faster).
+  /// The sums' wide copy stops one particle short of `end`: its fourth double is the next
+  /// particle's force, which on several threads another thread may be writing back (positions
+  /// and velocities, read one double past too, are not written while forces are evaluated).
   WETDEM_AVX void pack(const Particles<double>& p, std::size_t begin, std::size_t end) {
     const std::size_t wide_end = pack_motion_wide(p, begin, end);
-    copy_vectors(f.data(), p.f, begin, wide_end);
+    const std::size_t sums_end = std::max(begin, std::min(wide_end, end - 1));
+    copy_vectors(f.data(), p.f, begin, sums_end);
     if (spin)
-      copy_vectors(t.data(), p.torque, begin, wide_end);
+      copy_vectors(t.data(), p.torque, begin, sums_end);
+    for (std::size_t a = sums_end; a < wide_end; ++a)
+      pack_sums(p, a);
     for (std::size_t a = wide_end; a < end; ++a)
       pack(p, a);
   }
@@ -105,7 +111,7 @@ struct LaneStore {
   /// writes, are then not read).
   WETDEM_AVX void pack_motion(const Particles<double>& p, std::size_t begin, std::size_t end) {
     for (std::size_t a = pack_motion_wide(p, begin, end); a < end; ++a)
-      pack(p, a);
+      pack_motion(p, a);
     for (std::size_t a = begin; a < end; ++a) {
       f[a] = Record{};
       if (spin)
@@ -137,13 +143,15 @@ struct LaneStore {
   }
   /// Copies particle a alone.
   void pack(const Particles<double>& p, std::size_t a) {
+    pack_motion(p, a);
+    pack_sums(p, a);
+  }
+  /// Copies particle a's position with radius, velocity and spin alone.
+  void pack_motion(const Particles<double>& p, std::size_t a) {
     xr[a] = record(p.x[a], p.r[a]);
     v[a] = record(p.v[a], 0.0);
-    f[a] = record(p.f[a], 0.0);
-    if (spin) {
+    if (spin)
       w[a] = record(p.w[a], 0.0);
-      t[a] = record(p.torque[a], 0.0);
-    }
   }
   static const double* flat(const std::vector<Vec3<double>>& a) {
     return reinterpret_cast<const double*>(a.data());

@@ -122,7 +122,7 @@ WETDEM_INLINE WETDEM_PREFETCHW void writing_pass(std::size_t begin, std::size_t 
     body(k);
 }
 
-/// A pause in a spin-wait loop (lets the core's sibling run, and saves power).
+/// A pause in a spin-wait loop (lets the core's sibling hardware thread run, and saves power).
 inline void cpu_relax() {
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
   __builtin_ia32_pause();
