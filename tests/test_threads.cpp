@@ -11,6 +11,7 @@
 #include <cstring>
 #include <numeric>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "small_wedge.hpp"
@@ -574,13 +575,15 @@ TEST_CASE("the integrator's then() sees every particle once, right after its dri
     p.torque.back() = Vec3<double>(u(rng), u(rng), u(rng)) * 1e-8;
   }
   const double dt = 1e-5;
-  Particles<double> plain = p;
-  VelocityVerlet<double>::first_half(plain, dt);
-  for (int threads : {1, 2, 3}) {
+  for (const auto& [threads, rotation] :
+       {std::pair{1, Rotation::on}, std::pair{2, Rotation::on}, std::pair{3, Rotation::on},
+        std::pair{2, Rotation::off}}) {
+    Particles<double> plain = p;
+    VelocityVerlet<double>::first_half(plain, dt, 1, rotation);
     Particles<double> q = p;
     std::vector<int> seen(q.size(), 0);
     std::vector<Vec3<double>> x_then(q.size());
-    VelocityVerlet<double>::first_half(q, dt, threads, Rotation::on,
+    VelocityVerlet<double>::first_half(q, dt, threads, rotation,
                                        [&](std::size_t begin, std::size_t end) {
                                          for (std::size_t k = begin; k < end; ++k) {
                                            ++seen[k];
@@ -592,5 +595,7 @@ TEST_CASE("the integrator's then() sees every particle once, right after its dri
     CHECK(std::memcmp(q.v.data(), plain.v.data(), q.size() * sizeof(Vec3<double>)) == 0);
     CHECK(std::memcmp(q.w.data(), plain.w.data(), q.size() * sizeof(Vec3<double>)) == 0);
     CHECK(std::memcmp(x_then.data(), plain.x.data(), q.size() * sizeof(Vec3<double>)) == 0);
+    CHECK((std::memcmp(q.w.data(), p.w.data(), q.size() * sizeof(Vec3<double>)) == 0) ==
+          (rotation == Rotation::off)); // spins kicked only with rotation on
   }
 }
