@@ -269,6 +269,16 @@ TEST_CASE("the threaded kernel's split marks the particles threads share and who
     CHECK(marked < p.size() / 2); // a thin slice near the share boundaries
   }
   const PairIncidence& inc = list.incidence(p.size());
+  // A ghost exactly on its share's lower neighbour's first slot is still chained: moving the
+  // first bound of three shares onto share 2's first ghost changes neither share 2's owners nor
+  // its ghosts (they depend on where share 2 starts).
+  inc.split(detail::ShareBalance().bounds(n, 3));
+  REQUIRE(!inc.ghosts(2).empty());
+  const std::size_t first_ghost = inc.ghosts(2).front(), third = inc.bounds()[2];
+  REQUIRE(first_ghost > 0);
+  inc.split({0, first_ghost, third, n});
+  REQUIRE(inc.ghosts(2).front() == first_ghost);
+  CHECK(inc.ghosts_chained());
   CHECK_THROWS_AS(inc.split({0, n / 2, n - 1}), std::invalid_argument);    // misses the end
   CHECK_THROWS_AS(inc.split({0, n / 2, n / 3, n}), std::invalid_argument); // not rising
   CHECK_THROWS_AS(inc.split({n}), std::invalid_argument);                  // no share
