@@ -217,6 +217,51 @@ struct alignas(64) ReadyFlag {
   std::atomic<std::uint64_t> epoch{0};
 };
 
+/// Waits until `flag` is set for the current region: spinning for a while, then yielding the
+/// CPU, so that with more threads than CPUs a thread waiting for one that lost its CPU does not
+/// hold its own for a whole time slice (three threads on two CPUs took 4.9 times as long
+/// without the yield).
+inline void wait_for(const ReadyFlag& flag, std::uint64_t epoch) {
+  for (int spins = 0; flag.epoch.load(std::memory_order_acquire) != epoch; ++spins) {
+    if (spins < 2000)
+      cpu_relax();
+    else
+      std::this_thread::yield();
+  }
+}
+
+/// How the threads of pair_region order its phases without barriers: per share, each on a
+/// cache line of its own, the region (epoch) whose copy of the share's ghosts is complete
+/// (ready), and whose evaluation of the share is (done). The calling thread's, as GhostCopies.
+class RegionFlags {
+public:
+  /// Starts a region of n shares: flags of earlier regions no longer count.
+  void open(int n) {
+    if (shares_ < std::size_t(n)) {
+      shares_ = std::size_t(n);
+      ready_.reset(new ReadyFlag[shares_]);
+      done_.reset(new ReadyFlag[shares_]);
+    }
+    ++epoch_;
+  }
+  void mark_ready(int t) const { mark(ready_, t); }
+  void mark_done(int t) const { mark(done_, t); }
+  void await_ready(int t) const { wait_for(ready_[std::size_t(t)], epoch_); }
+  void await_done(int t) const { wait_for(done_[std::size_t(t)], epoch_); }
+
+private:
+  void mark(const std::unique_ptr<ReadyFlag[]>& flags, int t) const {
+    flags[std::size_t(t)].epoch.store(epoch_, std::memory_order_release);
+  }
+  std::unique_ptr<ReadyFlag[]> ready_, done_;
+  std::size_t shares_ = 0;
+  std::uint64_t epoch_ = 0; ///< the current region's number
+};
+inline RegionFlags& region_flags() {
+  static thread_local RegionFlags flags;
+  return flags;
+}
+
 /// The shares' copies of their ghosts (PairIncidence::ghosts), one per share, with the split
 /// they were taken for: the calling thread's, taken by the thread that opens the parallel region
 /// and shared with its team (so that two scenes run from two threads of a user's program keep
@@ -224,18 +269,12 @@ struct alignas(64) ReadyFlag {
 template <class State> struct GhostCopies {
   std::vector<PairList<State>> lists;
   std::vector<std::size_t> split; ///< PairIncidence::split_id of each list's pairs
-  /// Per share, each on a cache line of its own: the region (epoch) whose copy of the share's
-  /// ghosts is complete (ready), and whose evaluation of the share is (done).
-  std::unique_ptr<ReadyFlag[]> ready, done;
-  std::uint64_t epoch = 0; ///< the current region's number
 };
 template <class State> GhostCopies<State>& ghost_copies(int shares) {
   static thread_local GhostCopies<State> copies;
   if (copies.lists.size() < std::size_t(shares)) {
     copies.lists.resize(std::size_t(shares));
     copies.split.resize(std::size_t(shares), 0);
-    copies.ready.reset(new ReadyFlag[std::size_t(shares)]);
-    copies.done.reset(new ReadyFlag[std::size_t(shares)]);
   }
   return copies;
 }
@@ -252,7 +291,7 @@ template <class State> GhostCopies<State>& ghost_copies(int shares) {
 /// then: writing them every step into lines the other core had read cost the dry step 18 us.
 template <class State>
 void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
-                 GhostCopies<State>& copies) {
+                 GhostCopies<State>& copies, const RegionFlags& flags) {
   each_share(nt, [&](int before) {
     const std::size_t t = std::size_t(before) + 1;
     if (t >= std::size_t(nt))
@@ -269,21 +308,8 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
       for (std::size_t q = 0; q < ghosts.size(); ++q)
         copy.state[q] = list.state[ghosts[q]];
     }
-    copies.ready[t].epoch.store(copies.epoch, std::memory_order_release);
+    flags.mark_ready(int(t));
   });
-}
-
-/// Waits until `flag` is set for the current region: spinning for a while, then yielding the
-/// CPU, so that with more threads than CPUs a thread waiting for one that lost its CPU does not
-/// hold its own for a whole time slice (three threads on two CPUs took 4.9 times as long
-/// without the yield).
-inline void wait_for(const ReadyFlag& flag, std::uint64_t epoch) {
-  for (int spins = 0; flag.epoch.load(std::memory_order_acquire) != epoch; ++spins) {
-    if (spins < 2000)
-      cpu_relax();
-    else
-      std::this_thread::yield();
-  }
 }
 
 /// The threaded kernel's parallel region. Each thread, for its shares t: prepare(t) (the lane
@@ -302,7 +328,8 @@ template <class State, class T, class Sink, class Prepare, class Run, class Fini
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
                  int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
-  ++ghost_copy.epoch;
+  RegionFlags& flags = region_flags();
+  flags.open(nt);
   // With chained ghosts the history a copy reads is written only by the copying thread itself,
   // after it copied: each thread then waits only for its own ghosts' copy (two threads: thread
   // 0 does not wait at all). Otherwise every copy must be taken before anyone writes history.
@@ -312,7 +339,7 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
 #endif
   {
     each_share(nt, prepare);
-    copy_ghosts(list, inc, nt, ghost_copy);
+    copy_ghosts(list, inc, nt, ghost_copy, flags);
 #ifdef _OPENMP
     if (!chained) {
 #pragma omp barrier
@@ -322,7 +349,7 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
       // Share 0 has no ghosts. The wait also orders this share's write-back after the pack of
       // share t - 1, whose sums' last wide load stops short of this share's range (LaneStore).
       if (chained && t > 0)
-        wait_for(ghost_copy.ready[std::size_t(t)], ghost_copy.epoch);
+        flags.await_ready(t);
       const double start = wall_seconds();
       PairList<State>& ghosts = ghost_copy.lists[std::size_t(t)];
       NoEvents dropped;
@@ -335,11 +362,9 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
       if (begin < end)
         run(t, list, begin, end, local, inc.skip(t, false));
       b.balance.record(t, wall_seconds() - start, end - begin);
-      ghost_copy.done[std::size_t(t)].epoch.store(ghost_copy.epoch, std::memory_order_release);
+      flags.mark_done(t);
     });
-    each_share(nt, [&](int t) {
-      finish(t, [&](int u) { wait_for(ghost_copy.done[std::size_t(u)], ghost_copy.epoch); });
-    });
+    each_share(nt, [&](int t) { finish(t, [&](int u) { flags.await_done(u); }); });
   }
 }
 

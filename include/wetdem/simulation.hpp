@@ -118,7 +118,7 @@ public:
     wall_events_.clear();
     if (!primed_) {
       check_time_step();
-      reset_forces();
+      particles_.reset_forces(params_.gravity, params_.threads, Model::rotation);
       compute_forces(true, T(0));
     }
     // Walls move first (they do not depend on the particles): the skin check then knows their
@@ -210,10 +210,6 @@ private:
             << "contact (the two lightest particles); aim for limit / 10 or less";
       detail::invalid("dt", params_.dt, range.str().c_str());
     }
-  }
-
-  void reset_forces() {
-    particles_.reset_forces(params_.gravity, params_.threads, Model::rotation);
   }
 
   /// Forces at the current positions, added to the reset ones (gravity); events are appended to

@@ -89,29 +89,19 @@ struct LaneStore {
     return Record{{a[0], a[1], a[2], last}};
   }
   /// Copies particles [begin, end): position and radius, velocity, the force so far, and with
-  /// spin the angular velocity and the torque so far. One four-double load per 3-vector (its
-  /// fourth double, the next particle's first, is replaced) for all but the store's last
-  /// particle, so one store per record instead of three (dry kernel 1.4-3.3 % faster).
-  /// The sums' wide copy stops one particle short of `end`: its fourth double is the next
-  /// particle's force, which on several threads another thread may be writing back (positions
-  /// and velocities, read one double past too, are not written while forces are evaluated).
+  /// spin the angular velocity and the torque so far. One four-double load per 3-vector (see
+  /// copy_vectors), so one store per record instead of three (dry kernel 1.4-3.3 % faster).
   WETDEM_AVX void pack(const Particles<double>& p, std::size_t begin, std::size_t end) {
-    const std::size_t wide_end = pack_motion_wide(p, begin, end);
-    const std::size_t sums_end = std::max(begin, std::min(wide_end, end - 1));
-    copy_vectors(f.data(), p.f, begin, sums_end);
+    pack_motion_only(p, begin, end);
+    copy_vectors(f.data(), p.f, begin, end);
     if (spin)
-      copy_vectors(t.data(), p.torque, begin, sums_end);
-    for (std::size_t a = sums_end; a < wide_end; ++a)
-      pack_sums(p, a);
-    for (std::size_t a = wide_end; a < end; ++a)
-      pack(p, a);
+      copy_vectors(t.data(), p.torque, begin, end);
   }
   /// pack() of particles [begin, end) without their sums: force and torque records set to zero
   /// (for particles whose sums another store holds: their force lines, which another thread
   /// writes, are then not read).
   WETDEM_AVX void pack_motion(const Particles<double>& p, std::size_t begin, std::size_t end) {
-    for (std::size_t a = pack_motion_wide(p, begin, end); a < end; ++a)
-      pack_motion(p, a);
+    pack_motion_only(p, begin, end);
     for (std::size_t a = begin; a < end; ++a) {
       f[a] = Record{};
       if (spin)
@@ -124,45 +114,35 @@ struct LaneStore {
     if (spin)
       t[a] = record(p.torque[a], 0.0);
   }
-  /// Positions with radii, velocities and spins of particles [begin, wide_end) in four-double
-  /// loads; returns wide_end (end, or the store's last particle, which pack(p, a) takes).
-  WETDEM_AVX std::size_t pack_motion_wide(const Particles<double>& p, std::size_t begin,
-                                          std::size_t end) {
-    if (begin >= end)
-      return end;
-    const std::size_t wide_end = std::max(begin, std::min(end, p.size() - 1));
-    const double* const x = flat(p.x);
-    const double* const radius = p.r.data();
-    for (std::size_t a = begin; a < wide_end; ++a)
-      _mm256_store_pd(xr[a].a, _mm256_blend_pd(_mm256_loadu_pd(x + 3 * a),
-                                               _mm256_broadcast_sd(radius + a), 0x8));
-    copy_vectors(v.data(), p.v, begin, wide_end);
+  /// Positions with radii, velocities and spins of particles [begin, end).
+  WETDEM_AVX void pack_motion_only(const Particles<double>& p, std::size_t begin, std::size_t end) {
+    copy_vectors(xr.data(), p.x, begin, end, p.r.data());
+    copy_vectors(v.data(), p.v, begin, end);
     if (spin)
-      copy_vectors(w.data(), p.w, begin, wide_end);
-    return wide_end;
-  }
-  /// Copies particle a alone.
-  void pack(const Particles<double>& p, std::size_t a) {
-    pack_motion(p, a);
-    pack_sums(p, a);
-  }
-  /// Copies particle a's position with radius, velocity and spin alone.
-  void pack_motion(const Particles<double>& p, std::size_t a) {
-    xr[a] = record(p.x[a], p.r[a]);
-    v[a] = record(p.v[a], 0.0);
-    if (spin)
-      w[a] = record(p.w[a], 0.0);
+      copy_vectors(w.data(), p.w, begin, end);
   }
   static const double* flat(const std::vector<Vec3<double>>& a) {
     return reinterpret_cast<const double*>(a.data());
   }
-  /// Records [begin, end) of `out` from the 3-vectors `in`, fourth double 0; end < in.size().
+  /// Records [begin, end) of `out` from the 3-vectors `in`, fourth double fourth[a] (0 without
+  /// `fourth`). Each vector but the last is read by one four-double load, whose fourth double
+  /// (the next vector's first, inside the range) is replaced; the last by a masked load, so that
+  /// nothing past the range is read (on several threads the next particle's force may be
+  /// another thread's to write back).
   WETDEM_AVX static void copy_vectors(Record* out, const std::vector<Vec3<double>>& in,
-                                      std::size_t begin, std::size_t end) {
+                                      std::size_t begin, std::size_t end,
+                                      const double* fourth = nullptr) {
+    if (begin >= end)
+      return;
     const double* const from = flat(in);
-    const __m256d zero = _mm256_setzero_pd();
-    for (std::size_t a = begin; a < end; ++a)
-      _mm256_store_pd(out[a].a, _mm256_blend_pd(_mm256_loadu_pd(from + 3 * a), zero, 0x8));
+    auto last = [fourth](std::size_t a) { return fourth ? fourth[a] : 0.0; };
+    for (std::size_t a = begin; a + 1 < end; ++a)
+      _mm256_store_pd(out[a].a,
+                      _mm256_blend_pd(_mm256_loadu_pd(from + 3 * a), _mm256_set1_pd(last(a)), 0x8));
+    const std::size_t a = end - 1;
+    const __m256i three = _mm256_setr_epi64x(-1, -1, -1, 0);
+    _mm256_store_pd(out[a].a, _mm256_blend_pd(_mm256_maskload_pd(from + 3 * a, three),
+                                              _mm256_set1_pd(last(a)), 0x8));
   }
   void unpack(Particles<double>& p, std::size_t a) const {
     p.f[a] = Vec3<double>(f[a].a[0], f[a].a[1], f[a].a[2]);
