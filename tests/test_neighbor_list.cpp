@@ -4,6 +4,7 @@
 #include <wetdem/wetdem.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -474,4 +475,21 @@ TEST_CASE("a rebuild is due once a particle travelled half the skin, less the wa
   empty.rebuild(none, box);
   CHECK(!empty.needs_rebuild(none));
   CHECK(!empty.travel_check(none).rebuild());
+}
+
+TEST_CASE("travel of exactly half the skin is not yet more than half", "[neighbor]") {
+  // Powers of two, so that travel and limit are exact: skin 2^-12 m (0.24 mm), the particle
+  // moves from 5 to 6 times 2^-13 along x.
+  const double skin = std::ldexp(1.0, -12), half = std::ldexp(1.0, -13);
+  const Box<> box(V3(0.0, 0.0, 0.0), V3(10e-3, 10e-3, 10e-3), false, false);
+  Particles<> p;
+  p.add(V3(5 * half, 2e-3, 2e-3), 0.3e-3, 2000.0);
+  p.add(V3(5e-3, 5e-3, 5e-3), 0.3e-3, 2000.0);
+  NeighborList<Dry> list(skin);
+  list.rebuild(p, box);
+  p.x[0].x() = 6 * half;
+  CHECK(!list.needs_rebuild(p));
+  CHECK(!list.needs_rebuild(p, 0.0, 2));
+  p.x[0].x() = std::nextafter(6 * half, 1.0);
+  CHECK(list.needs_rebuild(p));
 }

@@ -390,12 +390,15 @@ inline std::vector<LaneShare>& lane_shares(int shares) {
   return all;
 }
 
-/// Appends particle a to the runs, extending the last one where a follows it.
-inline void extend_runs(std::vector<Share>& runs, std::size_t a) {
-  if (!runs.empty() && runs.back().end == a)
+/// Appends particle a to the runs, extending the last one where a follows it and the last
+/// run's key (keys: one per run) is `key`.
+inline void extend_runs(std::vector<Share>& runs, std::vector<int>& keys, std::size_t a, int key) {
+  if (!runs.empty() && runs.back().end == a && keys.back() == key) {
     ++runs.back().end;
-  else
+  } else {
     runs.push_back({a, a + 1});
+    keys.push_back(key);
+  }
 }
 
 /// Share t's halo (the particles outside `mine` its slots and ghosts touch, in runs) and its
@@ -416,26 +419,20 @@ void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidenc
   auto owner = [&](std::size_t a) { // of a particle with pairs: its last pair's share
     return int(inc.share_of(inc.entry[inc.start[a + 1] - 1]));
   };
+  std::vector<int> no_keys; // the halo's runs, of any owner
   sh.halo.clear();
   sh.halo_owned.clear();
   for (std::size_t a = 0; a < np; ++a)
     if (mark[a] && (a < mine.begin || a >= mine.end)) {
-      extend_runs(sh.halo, a);
+      extend_runs(sh.halo, no_keys, a, 0);
       if (owner(a) == t)
         sh.halo_owned.push_back(Index(a));
     }
   sh.runs.clear();
   sh.owner.clear();
-  for (std::size_t a = mine.begin; a < mine.end; ++a) {
-    if (inc.start[a] == inc.start[a + 1])
-      continue;
-    const int u = owner(a);
-    if (sh.runs.empty() || sh.runs.back().end != a || sh.owner.back() != u) {
-      sh.runs.push_back({a, a});
-      sh.owner.push_back(u);
-    }
-    ++sh.runs.back().end;
-  }
+  for (std::size_t a = mine.begin; a < mine.end; ++a)
+    if (inc.start[a] != inc.start[a + 1])
+      extend_runs(sh.runs, sh.owner, a, owner(a));
   sh.split = inc.split_id();
 }
 
