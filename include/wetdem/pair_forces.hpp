@@ -269,12 +269,14 @@ inline RegionFlags& region_flags() {
 template <class State> struct GhostCopies {
   std::vector<PairList<State>> lists;
   std::vector<std::size_t> split; ///< PairIncidence::split_id of each list's pairs
+  std::vector<double> seconds;    ///< per share t: how long its thread took to copy t + 1's
 };
 template <class State> GhostCopies<State>& ghost_copies(int shares) {
   static thread_local GhostCopies<State> copies;
   if (copies.lists.size() < std::size_t(shares)) {
     copies.lists.resize(std::size_t(shares));
     copies.split.resize(std::size_t(shares), 0);
+    copies.seconds.resize(std::size_t(shares), 0.0);
   }
   return copies;
 }
@@ -296,6 +298,7 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
     const std::size_t t = std::size_t(before) + 1;
     if (t >= std::size_t(nt))
       return;
+    const double start = wall_seconds();
     PairList<State>& copy = copies.lists[t];
     const std::vector<std::uint32_t>& ghosts = inc.ghosts(int(t));
     if (copies.split[t] != inc.split_id()) {
@@ -309,21 +312,22 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
         copy.state[q] = list.state[ghosts[q]];
     }
     flags.mark_ready(int(t));
+    copies.seconds[std::size_t(before)] = wall_seconds() - start;
   });
 }
 
-/// The threaded kernel's parallel region. Each thread, for its shares t: prepare(t) (the lane
-/// kernel packs what the share reads) and copy_ghosts (of share t + 1), all before any thread
-/// writes history (a barrier, or with chained ghosts, PairIncidence::ghosts_chained, each share
-/// waiting for its own ghosts' copy alone: at a barrier both threads waited for the slower, 3-6
-/// us per step); then each share's ghosts (events dropped; adding only to
-/// the straddling particles the share owns, or to the share's own store) and its own slots
-/// (history kept, events to its sink), timed for the balance; then finish(t, await), where
-/// await(u) waits until share u is evaluated (the lane kernel writes back its range, first the
-/// particles its own store sums, then each other owner's once that owner is done: no barrier
-/// that held every thread until the slowest finished). run(t, list, begin, end,
-/// events, skip) evaluates slots of a list for share t; a kernel that adds to the particles
-/// themselves must add to none that skip flags.
+/// The threaded kernel's parallel region. Each thread, for its shares t: copy_ghosts (of share
+/// t + 1, first, so that the next share's thread does not wait for this one's packing) and
+/// prepare(t) (the lane kernel packs what the share reads), all before any thread writes history (a
+/// barrier, or with chained ghosts, PairIncidence::ghosts_chained, each share waiting for its own
+/// ghosts' copy alone: at a barrier both threads waited for the slower, 3-6 us per step); then each
+/// share's ghosts (events dropped; adding only to the straddling particles the share owns, or to
+/// the share's own store) and its own slots (history kept, events to its sink), timed for the
+/// balance; then finish(t, await), where await(u) waits until share u is evaluated (the lane kernel
+/// writes back its range, first the particles its own store sums, then each other owner's once that
+/// owner is done: no barrier that held every thread until the slowest finished). run(t, list,
+/// begin, end, events, skip) evaluates slots of a list for share t; a kernel that adds to the
+/// particles themselves must add to none that skip flags.
 template <class State, class T, class Sink, class Prepare, class Run, class Finish>
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
                  int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
@@ -338,16 +342,16 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
 #pragma omp parallel num_threads(nt)
 #endif
   {
-    each_share(nt, prepare);
+    // The copies first: the next share's thread waits for them, not for this one's packing.
     copy_ghosts(list, inc, nt, ghost_copy, flags);
+    each_share(nt, prepare);
 #ifdef _OPENMP
     if (!chained) {
 #pragma omp barrier
     }
 #endif
     each_share(nt, [&](int t) {
-      // Share 0 has no ghosts. The wait also orders this share's write-back after the pack of
-      // share t - 1, whose sums' last wide load stops short of this share's range (LaneStore).
+      // Share 0 has no ghosts.
       if (chained && t > 0)
         flags.await_ready(t);
       const double start = wall_seconds();
@@ -361,7 +365,9 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
       const std::size_t end = inc.bounds()[std::size_t(t) + 1];
       if (begin < end)
         run(t, list, begin, end, local, inc.skip(t, false));
-      b.balance.record(t, wall_seconds() - start, end - begin);
+      // The copy for the next share is this share's work too (the last share copies none).
+      const double copying = t + 1 < nt ? ghost_copy.seconds[std::size_t(t)] : 0.0;
+      b.balance.record(t, wall_seconds() - start + copying, end - begin);
       flags.mark_done(t);
     });
     each_share(nt, [&](int t) { finish(t, [&](int u) { flags.await_done(u); }); });
