@@ -609,3 +609,41 @@ TEST_CASE("the integrator's then() sees every particle once, right after its dri
           (rotation == Rotation::off)); // spins kicked only with rotation on
   }
 }
+
+TEST_CASE("evaluate_pairs' then() gets every range once, its forces final", "[threads]") {
+  // then() records its range's forces when called, and after settled() changes the range's
+  // velocities (as the driver's kick does): the recorded forces are the serial kernel's bits,
+  // every particle is seen once, and later calls (with the changed velocities in no kernel's
+  // reads) agree with the serial kernel again. One to three threads, both kernels.
+  for (int threads : {1, 2, 3})
+    for (bool lanes : {true, false}) {
+      detail::lanes_enabled() = lanes;
+      WetTwin t(13, 2000, 0.016);
+      for (int call = 0; call < 3; ++call) {
+        t.p.reset_forces(Vec3<double>(0, 0, -9.81));
+        t.q.reset_forces(Vec3<double>(0, 0, -9.81));
+        evaluate_pairs(t.model, t.p, t.serial.pairs(), t.box, 1e-5, t.ev_serial);
+        std::vector<Vec3<double>> f_then(t.q.size()), torque_then(t.q.size());
+        std::vector<int> seen(t.q.size(), 0);
+        evaluate_pairs(t.model, t.q, t.threaded, t.box, 1e-5, t.ev_threaded, t.buffers, threads,
+                       [&](std::size_t begin, std::size_t end, int, const auto& settled) {
+                         for (std::size_t k = begin; k < end; ++k) {
+                           ++seen[k];
+                           f_then[k] = t.q.f[k];
+                           torque_then[k] = t.q.torque[k];
+                         }
+                         settled();
+                         for (std::size_t k = begin; k < end; ++k)
+                           t.q.v[k] *= 0.5;
+                       });
+        for (std::size_t k = 0; k < t.p.size(); ++k)
+          t.p.v[k] *= 0.5;
+        CHECK(std::count(seen.begin(), seen.end(), 1) == long(t.q.size()));
+        CHECK(std::memcmp(f_then.data(), t.p.f.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
+        CHECK(std::memcmp(torque_then.data(), t.p.torque.data(), t.p.size() * sizeof(t.p.f[0])) ==
+              0);
+      }
+      CHECK(t.ev_serial.size() == t.ev_threaded.size());
+    }
+  detail::lanes_enabled() = true;
+}

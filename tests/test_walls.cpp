@@ -157,3 +157,72 @@ TEST_CASE("rough walls made of particles: fixed support and a kinematic conveyor
   CHECK(p.v[rider][0] == Approx(u).epsilon(1e-4));
   CHECK(std::abs(p.v[rider][2]) < 1e-6);
 }
+
+TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
+  // Spheres in a rotating cylinder on a plane floor, several touching both; the walls evaluated
+  // at once, and in three ranges of particles in reverse order: forces, torques, springs and
+  // the walls' loads agree bit for bit.
+  using Walls2 = Walls<DryFriction, PlaneWall<>, CylinderWall<>>;
+  Walls2 whole, ranged;
+  for (Walls2* w : {&whole, &ranged}) {
+    w->add(PlaneWall<>(Vec3<double>(0, 0, 0), Vec3<double>(0, 0, 1)));
+    w->add(CylinderWall<>(10e-3, Side::inside, 3.0));
+  }
+  Particles<> p;
+  for (int k = 0; k < 60; ++k) {
+    const double phi = 0.37 * k, rad = (k % 3 == 0) ? 10e-3 - 0.9 * r : 6e-3 * (k % 5) / 5.0;
+    p.add(Vec3<double>(rad * std::cos(phi), rad * std::sin(phi), 0.95 * r + 0.5e-3 * (k % 4)), r,
+          rho, Motion::free, Vec3<double>(1e-3 * std::sin(k), 1e-3 * std::cos(k), -1e-3));
+  }
+  std::vector<Index> order(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k)
+    order[k] = Index(p.size() - 1 - k); // contacts listed in another order than storage
+  const DryFriction model = friction_model(0.5);
+  Particles<> q = p;
+  whole.rebuild(p, order, 0.2e-3);
+  ranged.rebuild(q, order, 0.2e-3);
+  REQUIRE(whole.contact_count() > 20);
+  for (int call = 0; call < 3; ++call) {
+    p.reset_forces(Vec3<double>(0, 0, -9.81));
+    q.reset_forces(Vec3<double>(0, 0, -9.81));
+    NoEvents none;
+    whole.evaluate(model, p, 1e-5, none);
+    ranged.prepare_ranges();
+    for (auto [b, e] : {std::pair<std::size_t, std::size_t>{41, 60}, {17, 41}, {0, 17}})
+      ranged.evaluate_range(model, q, 1e-5, none, b, e);
+    ranged.sum_loads();
+    CHECK(std::memcmp(p.f.data(), q.f.data(), p.size() * sizeof(p.f[0])) == 0);
+    CHECK(std::memcmp(p.torque.data(), q.torque.data(), p.size() * sizeof(p.f[0])) == 0);
+    for (int type = 0; type < 2; ++type) {
+      const auto& a = type == 0 ? whole.loads<PlaneWall<>>() : whole.loads<CylinderWall<>>();
+      const auto& b = type == 0 ? ranged.loads<PlaneWall<>>() : ranged.loads<CylinderWall<>>();
+      REQUIRE(a.size() == b.size());
+      CHECK(a[0].force.norm() > 0);
+      CHECK(std::memcmp(a[0].force.data(), b[0].force.data(), 3 * sizeof(double)) == 0);
+      CHECK(std::memcmp(a[0].torque.data(), b[0].torque.data(), 3 * sizeof(double)) == 0);
+    }
+    const auto &ca = whole.contacts<CylinderWall<>>(), &cb = ranged.contacts<CylinderWall<>>();
+    REQUIRE(ca.size() == cb.size());
+    for (std::size_t k = 0; k < ca.size(); ++k)
+      CHECK(std::get<1>(ca.state[k]).spring == std::get<1>(cb.state[k]).spring);
+  }
+}
+
+TEST_CASE("per-range event lists merge in slot order", "[walls]") {
+  ContactEvents<double> a, b, c, merged;
+  a.formed(0, 1.0);
+  a.ruptured(5, 2.0);
+  a.formed(5, 3.0); // two events of one contact stay in their order
+  b.ruptured(2, 4.0);
+  b.formed(9, 5.0);
+  merged.formed(1, 0.5); // merged after what is already there
+  merged.merge({a, b, c});
+  std::vector<Index> slots;
+  std::vector<double> volumes;
+  for (const auto& e : merged) {
+    slots.push_back(e.contact);
+    volumes.push_back(e.volume);
+  }
+  CHECK(slots == std::vector<Index>{1, 0, 2, 5, 5, 9});
+  CHECK(volumes == std::vector<double>{0.5, 1.0, 4.0, 2.0, 3.0, 5.0});
+}

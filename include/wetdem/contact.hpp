@@ -54,6 +54,7 @@ struct NoEvents {
   template <class T> void ruptured(Index, T) {}
   void clear() {}
   void append(const NoEvents&) {}
+  template <class Parts> void merge(const Parts&) {}
   std::size_t size() const { return 0; }
 };
 

@@ -269,7 +269,9 @@ inline RegionFlags& region_flags() {
 template <class State> struct GhostCopies {
   std::vector<PairList<State>> lists;
   std::vector<std::size_t> split; ///< PairIncidence::split_id of each list's pairs
-  std::vector<double> seconds;    ///< per share t: how long its thread took to copy t + 1's
+  /// Per share: its thread's time on it in this region (copying the next share's ghosts,
+  /// evaluating), for the balance.
+  std::vector<double> seconds;
 };
 template <class State> GhostCopies<State>& ghost_copies(int shares) {
   static thread_local GhostCopies<State> copies;
@@ -296,6 +298,7 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
                  GhostCopies<State>& copies, const RegionFlags& flags) {
   each_share(nt, [&](int before) {
     const std::size_t t = std::size_t(before) + 1;
+    copies.seconds[std::size_t(before)] = 0.0;
     if (t >= std::size_t(nt))
       return;
     const double start = wall_seconds();
@@ -325,12 +328,18 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
 /// the share's own store) and its own slots (history kept, events to its sink), timed for the
 /// balance; then finish(t, await), where await(u) waits until share u is evaluated (the lane kernel
 /// writes back its range, first the particles its own store sums, then each other owner's once that
-/// owner is done: no barrier that held every thread until the slowest finished). run(t, list,
+/// owner is done: no barrier that held every thread until the slowest finished); then then(t,
+/// settled) (the caller's work on what finish(t) made final), where settled() waits until every
+/// share is evaluated. The balance times each share's copy and evaluation, not then(): on two
+/// threads the driver's walls (all on thread 0 in a bed on a floor) come after thread 0 waited
+/// for thread 1 to write back the particles it sums, and counted in they only made thread 0
+/// wait longer (two-thread wet step 1.3 % slower than without). run(t, list,
 /// begin, end, events, skip) evaluates slots of a list for share t; a kernel that adds to the
 /// particles themselves must add to none that skip flags.
-template <class State, class T, class Sink, class Prepare, class Run, class Finish>
+template <class State, class T, class Sink, class Prepare, class Run, class Finish, class Then>
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
-                 int nt, const Prepare& prepare, const Run& run, const Finish& finish) {
+                 int nt, const Prepare& prepare, const Run& run, const Finish& finish,
+                 const Then& then) {
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
   RegionFlags& flags = region_flags();
   flags.open(nt);
@@ -365,12 +374,20 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
       const std::size_t end = inc.bounds()[std::size_t(t) + 1];
       if (begin < end)
         run(t, list, begin, end, local, inc.skip(t, false));
-      // The copy for the next share is this share's work too (the last share copies none).
-      const double copying = t + 1 < nt ? ghost_copy.seconds[std::size_t(t)] : 0.0;
-      b.balance.record(t, wall_seconds() - start + copying, end - begin);
+      ghost_copy.seconds[std::size_t(t)] += wall_seconds() - start;
       flags.mark_done(t);
     });
     each_share(nt, [&](int t) { finish(t, [&](int u) { flags.await_done(u); }); });
+    each_share(nt, [&](int t) {
+      b.balance.record(t, ghost_copy.seconds[std::size_t(t)],
+                       inc.bounds()[std::size_t(t) + 1] - inc.bounds()[std::size_t(t)]);
+      // Until every share is evaluated threads read the particles (the one-pair blocks of a lane
+      // kernel read positions and velocities in place).
+      then(t, [&] {
+        for (int u = 0; u < nt; ++u)
+          flags.await_done(u);
+      });
+    });
   }
 }
 
@@ -454,10 +471,11 @@ void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidenc
 /// Each thread writes only its own range: written back by their owners, the particles of
 /// runs that alternate between owners shared cache lines that both threads wrote at once
 /// (the 90,000-sphere bed's two-thread step 9 % slower than with one shared store).
-template <class Model, class Domain, class Sink>
+template <class Model, class Domain, class Sink, class Then>
 void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
                           PairList<typename Model::state_type>& list, const Domain& box, double dt,
-                          const PairIncidence& inc, PairForceBuffers<double, Sink>& b, int nt) {
+                          const PairIncidence& inc, PairForceBuffers<double, Sink>& b, int nt,
+                          const Then& then) {
   std::vector<LaneShare>& shares = lane_shares(nt);
   const std::size_t np = p.size();
   pair_region(
@@ -492,6 +510,10 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
             await(sh.owner[q]);
             shares[std::size_t(sh.owner[q])].store.unpack(p, sh.runs[q].begin, sh.runs[q].end);
           }
+      },
+      [&](int t, const auto& settled) { // the share's range is written back: final
+        const Share mine = share(np, t, nt);
+        then(mine.begin, mine.end, t, settled);
       });
 }
 #endif
@@ -527,10 +549,28 @@ template <class Model, class T, class Domain, class Sink>
 void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
                     int threads) {
+  evaluate_pairs(model, p, neighbors, dom, dt, sink, buffers, threads,
+                 [](std::size_t, std::size_t, int, const auto&) {});
+}
+
+/// The same, with then(begin, end, t, settled) called once for each of the threads' ranges of
+/// the particles (contiguous, an even split, together all of them), on the thread of share t,
+/// as soon as the pair forces and torques of particles [begin, end) are final, while other
+/// threads may still be evaluating: for per-particle work that follows the pair forces in a
+/// step (the driver's walls and second kick) inside the kernel's parallel region, instead of
+/// in regions of its own after it. then() may add to the range's forces and torques at once;
+/// before it changes anything else the kernel reads (positions, velocities, spins) it must call
+/// settled(), which waits until no thread reads them any more. Calls for different ranges run
+/// at once. With one thread: then(0, p.size(), 0, settled) after the kernel.
+template <class Model, class T, class Domain, class Sink, class Then>
+void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
+                    const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
+                    int threads, const Then& then) {
   auto& list = neighbors.pairs();
   const int nt = detail::usable_threads(threads);
   if (nt == 1) {
     evaluate_pairs(model, p, list, dom, dt, sink);
+    then(std::size_t(0), p.size(), 0, [] {});
     return;
   }
   const PairIncidence& inc = neighbors.incidence(p.size());
@@ -543,7 +583,7 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
 #if WETDEM_HAS_LANES
   if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
     if (detail::cpu_has_avx() && detail::lanes_enabled()) {
-      detail::evaluate_pairs_lanes(model, p, list, dom, dt, inc, b, nt);
+      detail::evaluate_pairs_lanes(model, p, list, dom, dt, inc, b, nt, then);
       done = true;
     }
   }
@@ -555,7 +595,14 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
             const std::uint8_t* skip) {
           detail::pair_range<true>(model, p, pairs, dom, begin, end, dt, events, skip);
         },
-        [](int, const auto&) {});
+        [&](int, const auto& await) { // a range's particles are summed by any share's thread
+          for (int u = 0; u < nt; ++u)
+            await(u);
+        },
+        [&](int t, const auto& settled) {
+          const detail::Share mine = detail::share(p.size(), t, nt);
+          then(mine.begin, mine.end, t, settled);
+        });
   b.balance.update();
   for (const Sink& local : b.sinks)
     sink.append(local);

@@ -138,8 +138,7 @@ public:
       pair_events_.clear();
       wall_events_.clear();
     }
-    compute_forces(rebuild, params_.dt);
-    VelocityVerlet<T>::second_half(particles_, params_.dt, params_.threads, Model::rotation);
+    compute_forces(rebuild, params_.dt, true);
     time_ += params_.dt;
     ++steps_;
   }
@@ -213,14 +212,31 @@ private:
   }
 
   /// Forces at the current positions, added to the reset ones (gravity); events are appended to
-  /// this step's lists and handed to the liquid policy.
-  void compute_forces(bool rebuild, T dt) {
+  /// this step's lists and handed to the liquid policy. With `kick`, the step's second half too:
+  /// each thread's range of particles gets its wall forces and then its kick as soon as its pair
+  /// forces are final, inside the pair kernel's parallel region (walls and kick took two more
+  /// regions after it, and the walls ran on one thread). The liquid policy, which reads the
+  /// events and changes only liquid, follows.
+  void compute_forces(bool rebuild, T dt, bool kick = false) {
     if (rebuild)
       detect();
     const std::size_t pair_seen = pair_events_.size(), wall_seen = wall_events_.size();
-    evaluate_pairs(model_, particles_, neighbors_, domain_, dt, pair_events_, pair_buffers_,
-                   params_.threads);
-    walls_.evaluate(wall_model_, particles_, dt, wall_events_);
+    walls_.prepare_ranges();
+    wall_sinks_.resize(std::size_t(detail::usable_threads(params_.threads)));
+    for (sink_type& s : wall_sinks_)
+      s.clear();
+    evaluate_pairs(
+        model_, particles_, neighbors_, domain_, dt, pair_events_, pair_buffers_, params_.threads,
+        [&](std::size_t begin, std::size_t end, int t, const auto& settled) {
+          walls_.evaluate_range(wall_model_, particles_, dt, wall_sinks_[std::size_t(t)], begin,
+                                end);
+          if (kick) {
+            settled(); // other threads may still read these velocities
+            VelocityVerlet<T>::second_half(particles_, params_.dt, begin, end, Model::rotation);
+          }
+        });
+    walls_.sum_loads();
+    wall_events_.merge(wall_sinks_);
     if (pair_events_.size() > pair_seen || wall_events_.size() > wall_seen) {
 #ifndef NDEBUG
       const T before = liquid_total() + ruptured_volume(pair_seen, wall_seen);
@@ -283,6 +299,7 @@ private:
   NeighborList<Model, Domain> neighbors_;
   walls_type walls_;
   sink_type pair_events_, wall_events_;
+  std::vector<sink_type> wall_sinks_; ///< per thread, merged into wall_events_ in slot order
   PairForceBuffers<T, sink_type> pair_buffers_;
   T time_ = T(0);
   std::uint64_t steps_ = 0;

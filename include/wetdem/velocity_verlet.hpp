@@ -45,6 +45,20 @@ template <class T = double> struct VelocityVerlet {
                           Rotation rotation = Rotation::on) {
     kick(p, T(0.5) * dt, threads, rotation);
   }
+  /// second_half of particles [begin, end) alone, on the calling thread (for a range whose
+  /// forces are final while others' are not yet: evaluate_pairs' `then`).
+  static void second_half(Particles<T>& p, T dt, std::size_t begin, std::size_t end,
+                          Rotation rotation) {
+    const T h = T(0.5) * dt;
+    Vec3<T>*const v = p.v.data(), *const w = p.w.data();
+    const Vec3<T>*const f = p.f.data(), *const torque = p.torque.data();
+    if (rotation == Rotation::on)
+      range<true, false>(nullptr, v, w, f, torque, p.inv_m.data(), p.inv_I.data(), h, T(0), begin,
+                         end);
+    else
+      range<false, false>(nullptr, v, w, f, torque, p.inv_m.data(), p.inv_I.data(), h, T(0), begin,
+                          end);
+  }
 
 private:
   struct NoThen {

@@ -142,14 +142,44 @@ public:
   /// Evaluates the model on all wall contacts, adding forces to particles and loads to walls.
   /// Event slots number the contacts of all wall types one after another.
   template <class Sink> void evaluate(const Model& model, Particles<T>& p, T dt, Sink& sink) {
+    prepare_ranges();
+    evaluate_range(model, p, dt, sink, 0, p.size());
+    sum_loads();
+  }
+
+  /// evaluate() in pieces, for a parallel region: prepare_ranges() on one thread, then
+  /// evaluate_range on ranges of particles that together cover them all, at once on several
+  /// threads (each with a sink of its own; each range's events come in slot order), then
+  /// sum_loads() on one thread. Forces, torques and loads are bitwise evaluate()'s: each
+  /// particle's wall forces are added in list order (its contacts are only in its range's
+  /// call), and each wall's load is summed in list order by sum_loads.
+  void prepare_ranges() {
+    for (std::size_t k = 0; k < types; ++k)
+      parts_[k].resize(lists_[k].size());
+  }
+  /// The contacts of particles [begin, end) (after prepare_ranges).
+  template <class Sink>
+  void evaluate_range(const Model& model, Particles<T>& p, T dt, Sink& sink, std::size_t begin,
+                      std::size_t end) {
     Index offset = 0;
     for_each_type([&](auto& walls, auto& list, auto K) {
-      auto& loads = loads_[decltype(K)::value];
-      for (auto& l : loads)
-        l = WallLoad<T>{};
-      evaluate_type(model, p, dt, sink, offset, walls, list, loads);
+      evaluate_type(model, p, dt, sink, offset, walls, list, parts_[decltype(K)::value], begin,
+                    end);
       offset += Index(list.size());
     });
+  }
+  /// Each wall's load from its contacts' parts, in list order (after every range).
+  void sum_loads() {
+    for (std::size_t k = 0; k < types; ++k) {
+      for (auto& l : loads_[k])
+        l = WallLoad<T>{};
+      for (std::size_t c = 0; c < lists_[k].size(); ++c)
+        if (parts_[k][c].acts) {
+          WallLoad<T>& load = loads_[k][lists_[k].wall[c]];
+          load.force -= parts_[k][c].force;
+          load.torque -= parts_[k][c].torque;
+        }
+    }
   }
 
   /// Follows a storage permutation of the particles (slot k now holds old slot order[k]).
@@ -217,12 +247,23 @@ private:
     return s;
   }
 
+  /// What one contact exerts on its wall (force and torque about the origin, with the
+  /// particle's sign), if anything.
+  struct Part {
+    Vec3<T> force, torque;
+    bool acts;
+  };
+
   template <class Sink, class WV>
   void evaluate_type(const Model& model, Particles<T>& p, T dt, Sink& sink, Index offset,
-                     const WV& walls, list_type& list, std::vector<WallLoad<T>>& loads) {
+                     const WV& walls, list_type& list, std::vector<Part>& parts, std::size_t begin,
+                     std::size_t end) {
     WallPoint<T> wp;
     for (std::size_t k = 0; k < list.size(); ++k) {
       const Index a = list.particle[k];
+      if (a < begin || a >= end)
+        continue;
+      parts[k].acts = false;
       auto& s = list.state[k];
       if (!walls[list.wall[k]].locate(p.x[a], p.r[a], infinity, wp)) {
         // The particle left the wall's side: any bond ends here, as at an infinite gap.
@@ -243,9 +284,7 @@ private:
       const Vec3<T> F = f.tangential - f.normal * c.n;
       p.f[a] += F;
       const Vec3<T> point = p.x[a] + wp.distance * c.n;
-      auto& load = loads[list.wall[k]];
-      load.force -= F;
-      load.torque -= point.cross(F);
+      parts[k] = {F, point.cross(F), true};
       if constexpr (Model::has_tangential)
         p.torque[a] += wp.distance * c.n.cross(f.tangential);
     }
@@ -292,6 +331,7 @@ private:
   std::tuple<std::vector<WallTypes>...> walls_;
   std::array<list_type, types> lists_;
   std::array<std::vector<WallLoad<T>>, types> loads_;
+  std::array<std::vector<Part>, types> parts_; ///< per contact, for sum_loads
   T travel_ = T(0);
   std::vector<std::size_t> head_, next_;
   std::vector<char> matched_;
