@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <utility>
@@ -53,6 +54,12 @@ Snapshot run(int threads, int sort_every = 0) {
   while (sim.time() < 0.12) {
     cell.step();
     s.events += sim.pair_events().size() + sim.wall_events().size();
+    for (const auto* events : {&sim.pair_events(), &sim.wall_events()})
+      for (const auto& e : *events) { // each step's events, in their order
+        s.values.push_back(double(e.contact));
+        s.values.push_back(double(int(e.kind)));
+        s.values.push_back(e.volume);
+      }
   }
   const auto& p = sim.particles();
   std::vector<std::size_t> by_id(p.size());
@@ -98,7 +105,7 @@ TEST_CASE("sorting storage during the wedge run changes nothing", "[threads]") {
   // wall histories and the example's carried bottom spheres (held by id): the state, compared
   // particle by particle through the ids, must be bitwise that of the unsorted run.
   const Snapshot plain = run(1);
-  for (int threads : {1, 2}) {
+  for (int threads : {1, 2, 3}) {
     const Snapshot sorted = run(threads, 1);
     CHECK(sorted.ids == plain.ids);
     CHECK(sorted.events == plain.events);
@@ -611,18 +618,36 @@ TEST_CASE("the integrator's then() sees every particle once, right after its dri
 }
 
 TEST_CASE("evaluate_pairs' then() gets every range once, its forces final", "[threads]") {
-  // then() records its range's forces when called, and after settled() changes the range's
-  // velocities (as the driver's kick does): the recorded forces are the serial kernel's bits,
-  // every particle is seen once, and later calls (with the changed velocities in no kernel's
-  // reads) agree with the serial kernel again. One to three threads, both kernels.
-  for (int threads : {1, 2, 3})
+  // then() records its range's forces when called and, after settled(), overwrites the range's
+  // positions, velocities and spins with NaN (as a kick changes velocities): a thread still
+  // reading them for the kernel (the one-pair blocks of the lane kernels read them in place)
+  // would make forces differ from the serial kernel's. Storage in the list's cell order, so that
+  // a thread's range is mostly summed by itself and its write-back waits for no one (the case
+  // where only settled() keeps another thread's reads safe); the spheres move between calls
+  // and the lists are rebuilt, so bridges form and rupture (one-pair blocks). Two to four
+  // threads (four: an uneven split on the barrier path), both kernels.
+  for (int threads : {2, 3, 4})
     for (bool lanes : {true, false}) {
       detail::lanes_enabled() = lanes;
       WetTwin t(13, 2000, 0.016);
-      for (int call = 0; call < 3; ++call) {
+      NeighborList<WetModel> sorter{0.2e-3, t.model.reach()};
+      sorter.rebuild(t.p, t.box);
+      t.p.permute(sorter.order());
+      t.serial.rebuild(t.p, t.box);
+      t.threaded.rebuild(t.p, t.box);
+      t.q = t.p;
+      std::size_t events = 0;
+      for (int call = 0; call < 12; ++call) {
         t.p.reset_forces(Vec3<double>(0, 0, -9.81));
         t.q.reset_forces(Vec3<double>(0, 0, -9.81));
+        if (threads == 4) {
+          const std::size_t n = t.threaded.pairs().size();
+          t.threaded.incidence(t.q.size()).split({0, n / 4, n / 4, 3 * n / 4, n});
+        }
+        t.ev_serial.clear();
+        t.ev_threaded.clear();
         evaluate_pairs(t.model, t.p, t.serial.pairs(), t.box, 1e-5, t.ev_serial);
+        const std::vector<Vec3<double>> x = t.q.x, v = t.q.v, w = t.q.w;
         std::vector<Vec3<double>> f_then(t.q.size()), torque_then(t.q.size());
         std::vector<int> seen(t.q.size(), 0);
         evaluate_pairs(t.model, t.q, t.threaded, t.box, 1e-5, t.ev_threaded, t.buffers, threads,
@@ -633,17 +658,31 @@ TEST_CASE("evaluate_pairs' then() gets every range once, its forces final", "[th
                            torque_then[k] = t.q.torque[k];
                          }
                          settled();
+                         const Vec3<double> nan =
+                             Vec3<double>::Constant(std::numeric_limits<double>::quiet_NaN());
                          for (std::size_t k = begin; k < end; ++k)
-                           t.q.v[k] *= 0.5;
+                           t.q.x[k] = t.q.v[k] = t.q.w[k] = nan;
                        });
-        for (std::size_t k = 0; k < t.p.size(); ++k)
-          t.p.v[k] *= 0.5;
+        t.q.x = x;
+        t.q.v = v;
+        t.q.w = w;
         CHECK(std::count(seen.begin(), seen.end(), 1) == long(t.q.size()));
         CHECK(std::memcmp(f_then.data(), t.p.f.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
         CHECK(std::memcmp(torque_then.data(), t.p.torque.data(), t.p.size() * sizeof(t.p.f[0])) ==
               0);
+        REQUIRE(t.ev_serial.size() == t.ev_threaded.size());
+        events += t.ev_serial.size();
+        for (Particles<>* s : {&t.p, &t.q}) // both twins move alike
+          for (std::size_t k = 0; k < s->size(); ++k) {
+            s->v[k] += 1e-4 * s->inv_m[k] * s->f[k];
+            s->x[k] += 1e-4 * s->v[k];
+          }
+        if (call % 4 == 3) {
+          t.serial.rebuild(t.p, t.box);
+          t.threaded.rebuild(t.q, t.box, threads);
+        }
       }
-      CHECK(t.ev_serial.size() == t.ev_threaded.size());
+      CHECK(events > 0);
     }
   detail::lanes_enabled() = true;
 }

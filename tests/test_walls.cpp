@@ -159,30 +159,35 @@ TEST_CASE("rough walls made of particles: fixed support and a kinematic conveyor
 }
 
 TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
-  // Spheres in a rotating cylinder on a plane floor, several touching both; the walls evaluated
-  // at once, and in three ranges of particles in reverse order: forces, torques, springs and
-  // the walls' loads agree bit for bit.
-  using Walls2 = Walls<DryFriction, PlaneWall<>, CylinderWall<>>;
-  Walls2 whole, ranged;
-  for (Walls2* w : {&whole, &ranged}) {
+  // Spheres of several sizes and overlaps on a floor and under a lid, several also touching a
+  // rotating cylinder; the walls evaluated at once, and in three ranges of particles in reverse
+  // order. Between calls some spheres lift off and others land, so contacts stop and start
+  // acting. Forces, torques, springs and the walls' loads agree bit for bit.
+  using Walls3 = Walls<DryFriction, PlaneWall<>, CylinderWall<>>;
+  const double lid = 6e-3;
+  Walls3 whole, ranged;
+  for (Walls3* w : {&whole, &ranged}) {
     w->add(PlaneWall<>(Vec3<double>(0, 0, 0), Vec3<double>(0, 0, 1)));
+    w->add(PlaneWall<>(Vec3<double>(0, 0, lid), Vec3<double>(0, 0, -1)));
     w->add(CylinderWall<>(10e-3, Side::inside, 3.0));
   }
   Particles<> p;
   for (int k = 0; k < 60; ++k) {
     const double phi = 0.37 * k, rad = (k % 3 == 0) ? 10e-3 - 0.9 * r : 6e-3 * (k % 5) / 5.0;
-    p.add(Vec3<double>(rad * std::cos(phi), rad * std::sin(phi), 0.95 * r + 0.5e-3 * (k % 4)), r,
-          rho, Motion::free, Vec3<double>(1e-3 * std::sin(k), 1e-3 * std::cos(k), -1e-3));
+    const double size = r * (0.8 + 0.1 * (k % 4)), sink = size * (0.9 + 0.02 * (k % 5));
+    const double z = k % 2 == 0 ? sink : lid - sink; // on the floor or against the lid
+    p.add(Vec3<double>(rad * std::cos(phi), rad * std::sin(phi), z), size, rho, Motion::free,
+          Vec3<double>(1e-3 * std::sin(k), 1e-3 * std::cos(k), -1e-3));
   }
   std::vector<Index> order(p.size());
   for (std::size_t k = 0; k < p.size(); ++k)
     order[k] = Index(p.size() - 1 - k); // contacts listed in another order than storage
   const DryFriction model = friction_model(0.5);
   Particles<> q = p;
-  whole.rebuild(p, order, 0.2e-3);
-  ranged.rebuild(q, order, 0.2e-3);
-  REQUIRE(whole.contact_count() > 20);
-  for (int call = 0; call < 3; ++call) {
+  whole.rebuild(p, order, 0.6e-3);
+  ranged.rebuild(q, order, 0.6e-3);
+  REQUIRE(whole.contact_count() > 60);
+  for (int call = 0; call < 4; ++call) {
     p.reset_forces(Vec3<double>(0, 0, -9.81));
     q.reset_forces(Vec3<double>(0, 0, -9.81));
     NoEvents none;
@@ -197,14 +202,59 @@ TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
       const auto& a = type == 0 ? whole.loads<PlaneWall<>>() : whole.loads<CylinderWall<>>();
       const auto& b = type == 0 ? ranged.loads<PlaneWall<>>() : ranged.loads<CylinderWall<>>();
       REQUIRE(a.size() == b.size());
-      CHECK(a[0].force.norm() > 0);
-      CHECK(std::memcmp(a[0].force.data(), b[0].force.data(), 3 * sizeof(double)) == 0);
-      CHECK(std::memcmp(a[0].torque.data(), b[0].torque.data(), 3 * sizeof(double)) == 0);
+      for (std::size_t w = 0; w < a.size(); ++w) {
+        CHECK(a[w].force.norm() > 0);
+        CHECK(std::memcmp(a[w].force.data(), b[w].force.data(), 3 * sizeof(double)) == 0);
+        CHECK(std::memcmp(a[w].torque.data(), b[w].torque.data(), 3 * sizeof(double)) == 0);
+      }
     }
     const auto &ca = whole.contacts<CylinderWall<>>(), &cb = ranged.contacts<CylinderWall<>>();
     REQUIRE(ca.size() == cb.size());
     for (std::size_t k = 0; k < ca.size(); ++k)
       CHECK(std::get<1>(ca.state[k]).spring == std::get<1>(cb.state[k]).spring);
+    for (Particles<>* s : {&p, &q}) // a fifth move 0.3 mm off their wall or into it
+      for (std::size_t k = 0; k < s->size(); ++k)
+        if (k % 5 == std::size_t(call))
+          s->x[k].z() += (k % 2 == 0 ? 1.0 : -1.0) * (call % 2 == 0 ? 0.3e-3 : -0.3e-3);
+  }
+}
+
+TEST_CASE("a wall's load sums its contacts' forces in list order", "[walls]") {
+  // Spheres of several sizes and overlaps on a floor, no gravity: each particle's force is then
+  // exactly its one wall force, and the floor's load must be minus their sum in list order, bit
+  // for bit (the sum in reverse order differs here, so the order is tested). Between calls a
+  // third lift off: their contacts must add nothing any more.
+  using Floor = Walls<DryFriction, PlaneWall<>>;
+  Floor floor;
+  floor.add(PlaneWall<>(Vec3<double>(0, 0, 0), Vec3<double>(0, 0, 1)));
+  Particles<> p;
+  for (int k = 0; k < 40; ++k) {
+    const double size = r * (0.7 + 0.013 * k), z = size * (0.97 - 0.0011 * k);
+    p.add(Vec3<double>(3e-3 * (k % 7), 3e-3 * (k / 7), z), size, rho, Motion::free,
+          Vec3<double>(1e-3 * std::sin(k), 1e-3 * std::cos(k), -1e-3));
+  }
+  std::vector<Index> order(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k)
+    order[k] = Index((7 * k) % p.size()); // contacts listed in another order than storage
+  floor.rebuild(p, order, 0.6e-3);
+  REQUIRE(floor.contact_count() == p.size());
+  const auto& list = floor.contacts<PlaneWall<>>();
+  for (int call = 0; call < 3; ++call) {
+    p.reset_forces(Vec3<double>::Zero());
+    NoEvents none;
+    floor.evaluate(friction_model(0.5), p, 1e-5, none);
+    Vec3<double> forward = Vec3<double>::Zero(), backward = Vec3<double>::Zero();
+    for (std::size_t k = 0; k < list.size(); ++k)
+      forward -= p.f[list.particle[k]];
+    for (std::size_t k = list.size(); k-- > 0;)
+      backward -= p.f[list.particle[k]];
+    const Vec3<double> load = floor.loads<PlaneWall<>>()[0].force;
+    CHECK(std::memcmp(load.data(), forward.data(), 3 * sizeof(double)) == 0);
+    if (call == 0)
+      CHECK(std::memcmp(backward.data(), forward.data(), 3 * sizeof(double)) != 0);
+    for (std::size_t k = 0; k < p.size(); ++k)
+      if (k % 3 == std::size_t(call))
+        p.x[k].z() += 0.5e-3; // off the floor, still listed
   }
 }
 

@@ -561,7 +561,11 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
 /// in regions of its own after it. then() may add to the range's forces and torques at once;
 /// before it changes anything else the kernel reads (positions, velocities, spins) it must call
 /// settled(), which waits until no thread reads them any more. Calls for different ranges run
-/// at once. With one thread: then(0, p.size(), 0, settled) after the kernel.
+/// at once: then() must touch particles of its own range only (others' forces may still be
+/// written back, their velocities already kicked), keep per-thread scratch by t (t < the
+/// usable thread count, detail::usable_threads(threads)), start no threaded wetdem kernel
+/// (the region's scratch is the calling thread's) and throw nothing (it runs inside an OpenMP
+/// region). With one thread: then(0, p.size(), 0, settled) after the kernel.
 template <class Model, class T, class Domain, class Sink, class Then>
 void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,

@@ -10,6 +10,7 @@
 #include <tuple>
 #include <vector>
 
+#include "config.hpp"
 #include "contact.hpp"
 #include "contact_model.hpp"
 #include "detail/state_store.hpp"
@@ -148,11 +149,12 @@ public:
   }
 
   /// evaluate() in pieces, for a parallel region: prepare_ranges() on one thread, then
-  /// evaluate_range on ranges of particles that together cover them all, at once on several
-  /// threads (each with a sink of its own; each range's events come in slot order), then
-  /// sum_loads() on one thread. Forces, torques and loads are bitwise evaluate()'s: each
-  /// particle's wall forces are added in list order (its contacts are only in its range's
-  /// call), and each wall's load is summed in list order by sum_loads.
+  /// evaluate_range on disjoint ranges of particles that together cover them all, at once on
+  /// several threads (each with a sink of its own; each range's events come in slot order),
+  /// then sum_loads() on one thread, with no rebuild in between. Forces, torques and loads are
+  /// bitwise evaluate()'s: each particle's wall forces are added in list order (its contacts
+  /// are only in its range's call), and each wall's load is summed in list order by sum_loads.
+  /// (A range left out would leave its contacts' parts from an earlier call in the loads.)
   void prepare_ranges() {
     for (std::size_t k = 0; k < types; ++k)
       parts_[k].resize(lists_[k].size());
@@ -163,6 +165,7 @@ public:
                       std::size_t end) {
     Index offset = 0;
     for_each_type([&](auto& walls, auto& list, auto K) {
+      WETDEM_ASSERT(parts_[decltype(K)::value].size() == list.size()); // prepare_ranges first
       evaluate_type(model, p, dt, sink, offset, walls, list, parts_[decltype(K)::value], begin,
                     end);
       offset += Index(list.size());
@@ -173,6 +176,7 @@ public:
     for (std::size_t k = 0; k < types; ++k) {
       for (auto& l : loads_[k])
         l = WallLoad<T>{};
+      WETDEM_ASSERT(parts_[k].size() == lists_[k].size());
       for (std::size_t c = 0; c < lists_[k].size(); ++c)
         if (parts_[k][c].acts) {
           WallLoad<T>& load = loads_[k][lists_[k].wall[c]];
@@ -250,8 +254,8 @@ private:
   /// What one contact exerts on its wall (force and torque about the origin, with the
   /// particle's sign), if anything.
   struct Part {
-    Vec3<T> force, torque;
-    bool acts;
+    Vec3<T> force = Vec3<T>::Zero(), torque = Vec3<T>::Zero();
+    bool acts = false;
   };
 
   template <class Sink, class WV>
