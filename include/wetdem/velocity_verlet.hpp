@@ -19,7 +19,7 @@ namespace wetdem {
 /// torques) spins are left alone instead of being kicked by zero torques.
 template <class T = double> struct VelocityVerlet {
   static void kick(Particles<T>& p, T h, int threads = 1, Rotation rotation = Rotation::on) {
-    sweep<false>(p, h, T(0), threads, rotation, NoThen{});
+    sweep<false>(p, h, T(0), threads, rotation, NoThen{}, {0, p.size()});
   }
   static void drift(Particles<T>& p, T dt, int threads = 1) {
     Vec3<T>* const x = p.x.data();
@@ -39,7 +39,7 @@ template <class T = double> struct VelocityVerlet {
   /// disjoint, and on several threads then() runs on several at once.
   template <class Then>
   static void first_half(Particles<T>& p, T dt, int threads, Rotation rotation, const Then& then) {
-    sweep<true>(p, T(0.5) * dt, dt, threads, rotation, then);
+    sweep<true>(p, T(0.5) * dt, dt, threads, rotation, then, {0, p.size()});
   }
   static void second_half(Particles<T>& p, T dt, int threads = 1,
                           Rotation rotation = Rotation::on) {
@@ -49,15 +49,7 @@ template <class T = double> struct VelocityVerlet {
   /// forces are final while others' are not yet: evaluate_pairs' `then`).
   static void second_half(Particles<T>& p, T dt, std::size_t begin, std::size_t end,
                           Rotation rotation) {
-    const T h = T(0.5) * dt;
-    Vec3<T>*const v = p.v.data(), *const w = p.w.data();
-    const Vec3<T>*const f = p.f.data(), *const torque = p.torque.data();
-    if (rotation == Rotation::on)
-      range<true, false>(nullptr, v, w, f, torque, p.inv_m.data(), p.inv_I.data(), h, T(0), begin,
-                         end);
-    else
-      range<false, false>(nullptr, v, w, f, torque, p.inv_m.data(), p.inv_I.data(), h, T(0), begin,
-                          end);
+    sweep<false>(p, T(0.5) * dt, T(0), 1, rotation, NoThen{}, {begin, end});
   }
 
 private:
@@ -70,21 +62,25 @@ private:
 
   /// One pass over the particles: kicks by h (spins too with Rotation::on), then with Drift moves
   /// by dt. The rotation is turned into a template argument here, once per pass.
+  /// (over particles `range`, split among the threads).
   template <bool Drift, class Then>
-  static void sweep(Particles<T>& p, T h, T dt, int threads, Rotation rotation, const Then& then) {
+  static void sweep(Particles<T>& p, T h, T dt, int threads, Rotation rotation, const Then& then,
+                    detail::Share range) {
     if (rotation == Rotation::on)
-      pass<true, Drift>(p, h, dt, threads, then);
+      pass<true, Drift>(p, h, dt, threads, then, range);
     else
-      pass<false, Drift>(p, h, dt, threads, then);
+      pass<false, Drift>(p, h, dt, threads, then, range);
   }
   template <bool Spin, bool Drift, class Then>
-  static void pass(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads, const Then& then) {
+  static void pass(Particles<T>& p, T h, [[maybe_unused]] T dt, int threads, const Then& then,
+                   detail::Share all) {
     using V = Vec3<T>;
     V *const x = p.x.data(), *const v = p.v.data(), *const w = p.w.data();
     const V *const f = p.f.data(), *const torque = p.torque.data();
     const T *const inv_m = p.inv_m.data(), *const inv_I = p.inv_I.data();
-    detail::for_shares(p.size(), detail::usable_threads(threads),
-                       [&](std::size_t begin, std::size_t end) {
+    detail::for_shares(all.end - all.begin, detail::usable_threads(threads),
+                       [&](std::size_t from, std::size_t to) {
+                         const std::size_t begin = all.begin + from, end = all.begin + to;
                          if constexpr (std::is_same_v<Then, NoThen>) {
                            range<Spin, Drift>(x, v, w, f, torque, inv_m, inv_I, h, dt, begin, end);
                          } else {
