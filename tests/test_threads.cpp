@@ -618,14 +618,15 @@ TEST_CASE("the integrator's then() sees every particle once, right after its dri
 }
 
 TEST_CASE("evaluate_pairs' then() gets every range once, its forces final", "[threads]") {
-  // then() records its range's forces when called and, after settled(), overwrites the range's
-  // positions, velocities and spins with NaN (as a kick changes velocities): a thread still
-  // reading them for the kernel (the one-pair blocks of the lane kernels read them in place)
-  // would make forces differ from the serial kernel's. Storage in the list's cell order, so that
-  // a thread's range is mostly summed by itself and its write-back waits for no one (the case
-  // where only settled() keeps another thread's reads safe); the spheres move between calls
-  // and the lists are rebuilt, so bridges form and rupture (one-pair blocks). Two to four
-  // threads (four: an uneven split on the barrier path), both kernels.
+  // beside() must come first for each range, on the same thread, with the range unmoved. then()
+  // records its range's forces when called and, after settled(), overwrites the range's positions,
+  // velocities and spins with NaN (as a kick changes velocities): a thread still reading them for
+  // the kernel (the one-pair blocks of the lane kernels read them in place) would make forces
+  // differ from the serial kernel's. Storage in the list's cell order, so that a thread's range is
+  // mostly summed by itself and its write-back waits for no one (the case where only settled()
+  // keeps another thread's reads safe); the spheres move between calls and the lists are rebuilt,
+  // so bridges form and rupture (one-pair blocks). Two to four threads (four: an uneven split on
+  // the barrier path), both kernels.
   for (int threads : {2, 3, 4})
     for (bool lanes : {true, false}) {
       detail::lanes_enabled() = lanes;
@@ -649,24 +650,33 @@ TEST_CASE("evaluate_pairs' then() gets every range once, its forces final", "[th
         evaluate_pairs(t.model, t.p, t.serial.pairs(), t.box, 1e-5, t.ev_serial);
         const std::vector<Vec3<double>> x = t.q.x, v = t.q.v, w = t.q.w;
         std::vector<Vec3<double>> f_then(t.q.size()), torque_then(t.q.size());
-        std::vector<int> seen(t.q.size(), 0);
-        evaluate_pairs(t.model, t.q, t.threaded, t.box, 1e-5, t.ev_threaded, t.buffers, threads,
-                       [&](std::size_t begin, std::size_t end, int, const auto& settled) {
-                         for (std::size_t k = begin; k < end; ++k) {
-                           ++seen[k];
-                           f_then[k] = t.q.f[k];
-                           torque_then[k] = t.q.torque[k];
-                         }
-                         settled();
-                         const Vec3<double> nan =
-                             Vec3<double>::Constant(std::numeric_limits<double>::quiet_NaN());
-                         for (std::size_t k = begin; k < end; ++k)
-                           t.q.x[k] = t.q.v[k] = t.q.w[k] = nan;
-                       });
+        std::vector<int> seen(t.q.size(), 0), beside_on(t.q.size(), -1);
+        std::vector<char> unmoved(t.q.size(), 0);
+        evaluate_pairs(
+            t.model, t.q, t.threaded, t.box, 1e-5, t.ev_threaded, t.buffers, threads,
+            [&](std::size_t begin, std::size_t end, int on) {
+              for (std::size_t k = begin; k < end; ++k) {
+                beside_on[k] = beside_on[k] == -1 ? on : -2; // -2: seen twice
+                unmoved[k] = t.q.x[k] == x[k] && t.q.v[k] == v[k] && t.q.w[k] == w[k];
+              }
+            },
+            [&](std::size_t begin, std::size_t end, int on, const auto& settled) {
+              for (std::size_t k = begin; k < end; ++k) {
+                seen[k] += beside_on[k] == on ? 1 : 100; // beside() first, same thread
+                f_then[k] = t.q.f[k];
+                torque_then[k] = t.q.torque[k];
+              }
+              settled();
+              const Vec3<double> nan =
+                  Vec3<double>::Constant(std::numeric_limits<double>::quiet_NaN());
+              for (std::size_t k = begin; k < end; ++k)
+                t.q.x[k] = t.q.v[k] = t.q.w[k] = nan;
+            });
         t.q.x = x;
         t.q.v = v;
         t.q.w = w;
         CHECK(std::count(seen.begin(), seen.end(), 1) == long(t.q.size()));
+        CHECK(std::count(unmoved.begin(), unmoved.end(), 1) == long(t.q.size()));
         CHECK(std::memcmp(f_then.data(), t.p.f.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
         CHECK(std::memcmp(torque_then.data(), t.p.torque.data(), t.p.size() * sizeof(t.p.f[0])) ==
               0);

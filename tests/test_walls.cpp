@@ -161,8 +161,9 @@ TEST_CASE("rough walls made of particles: fixed support and a kinematic conveyor
 TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
   // Spheres of several sizes and overlaps on a floor and under a lid, several also touching a
   // rotating cylinder; the walls evaluated at once, and in three ranges of particles in reverse
-  // order. Between calls some spheres lift off and others land, so contacts stop and start
-  // acting. Forces, torques, springs and the walls' loads agree bit for bit.
+  // order (their forces added afterwards, range by range in another order). Between calls some
+  // spheres lift off and others land, so contacts stop and start acting. Forces, torques, springs
+  // and the walls' loads agree bit for bit.
   using Walls3 = Walls<DryFriction, PlaneWall<>, CylinderWall<>>;
   const double lid = 6e-3;
   Walls3 whole, ranged;
@@ -193,8 +194,12 @@ TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
     NoEvents none;
     whole.evaluate(model, p, 1e-5, none);
     ranged.prepare_ranges();
+    const std::vector<Vec3<double>> reset = q.f;
     for (auto [b, e] : {std::pair<std::size_t, std::size_t>{41, 60}, {17, 41}, {0, 17}})
       ranged.evaluate_range(model, q, 1e-5, none, b, e);
+    CHECK(std::memcmp(reset.data(), q.f.data(), q.size() * sizeof(q.f[0])) == 0); // parts only
+    for (auto [b, e] : {std::pair<std::size_t, std::size_t>{0, 17}, {41, 60}, {17, 41}})
+      ranged.apply_range(q, b, e);
     ranged.sum_loads();
     CHECK(std::memcmp(p.f.data(), q.f.data(), p.size() * sizeof(p.f[0])) == 0);
     CHECK(std::memcmp(p.torque.data(), q.torque.data(), p.size() * sizeof(p.f[0])) == 0);

@@ -325,21 +325,25 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
 /// barrier, or with chained ghosts, PairIncidence::ghosts_chained, each share waiting for its own
 /// ghosts' copy alone: at a barrier both threads waited for the slower, 3-6 us per step); then each
 /// share's ghosts (events dropped; adding only to the straddling particles the share owns, or to
-/// the share's own store) and its own slots (history kept, events to its sink), timed for the
-/// balance; then finish(t, await), where await(u) waits until share u is evaluated (the lane kernel
-/// writes back its range, first the particles its own store sums, then each other owner's once that
-/// owner is done: no barrier that held every thread until the slowest finished); then then(t,
-/// settled) (the caller's work on what finish(t) made final), where settled() waits until every
-/// share is evaluated. The balance times each share's copy and evaluation, not then(): on two
-/// threads the driver's walls (all on thread 0 in a bed on a floor) come after thread 0 waited
-/// for thread 1 to write back the particles it sums, and counted in they only made thread 0
-/// wait longer (two-thread wet step 1.3 % slower than without). run(t, list,
+/// the share's own store) and its own slots (history kept, events to its sink), then beside(t)
+/// (the caller's work that needs no pair force, such as the driver's wall contacts), all timed
+/// for the balance; then finish(t, await), where await(u) waits until share u is evaluated (the
+/// lane kernel writes back its range, first the particles its own store sums, then each other
+/// owner's once that owner is done: no barrier that held every thread until the slowest
+/// finished); then then(t, settled) (the caller's work on what finish(t) made final), where
+/// settled() waits until every share is evaluated. beside() runs after the share is marked
+/// done, so nobody waits for it, and inside the share's time, so the balance gives that thread
+/// fewer pairs; then() is not timed: on two threads what it does comes after the write-back,
+/// which waits for the other share, and counted in (the driver's walls were there once, all on
+/// thread 0 in a bed on a floor) it only made thread 0 wait longer (two-thread wet step 1.3 %
+/// slower than without). run(t, list,
 /// begin, end, events, skip) evaluates slots of a list for share t; a kernel that adds to the
 /// particles themselves must add to none that skip flags.
-template <class State, class T, class Sink, class Prepare, class Run, class Finish, class Then>
+template <class State, class T, class Sink, class Prepare, class Run, class Finish, class Beside,
+          class Then>
 void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
                  int nt, const Prepare& prepare, const Run& run, const Finish& finish,
-                 const Then& then) {
+                 const Beside& beside, const Then& then) {
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
   RegionFlags& flags = region_flags();
   flags.open(nt);
@@ -374,8 +378,9 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
       const std::size_t end = inc.bounds()[std::size_t(t) + 1];
       if (begin < end)
         run(t, list, begin, end, local, inc.skip(t, false));
-      ghost_copy.seconds[std::size_t(t)] += wall_seconds() - start;
       flags.mark_done(t);
+      beside(t);
+      ghost_copy.seconds[std::size_t(t)] += wall_seconds() - start;
     });
     each_share(nt, [&](int t) { finish(t, [&](int u) { flags.await_done(u); }); });
     each_share(nt, [&](int t) {
@@ -471,11 +476,11 @@ void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidenc
 /// Each thread writes only its own range: written back by their owners, the particles of
 /// runs that alternate between owners shared cache lines that both threads wrote at once
 /// (the 90,000-sphere bed's two-thread step 9 % slower than with one shared store).
-template <class Model, class Domain, class Sink, class Then>
+template <class Model, class Domain, class Sink, class Beside, class Then>
 void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
                           PairList<typename Model::state_type>& list, const Domain& box, double dt,
                           const PairIncidence& inc, PairForceBuffers<double, Sink>& b, int nt,
-                          const Then& then) {
+                          const Beside& beside, const Then& then) {
   std::vector<LaneShare>& shares = lane_shares(nt);
   const std::size_t np = p.size();
   pair_region(
@@ -511,10 +516,7 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
             shares[std::size_t(sh.owner[q])].store.unpack(p, sh.runs[q].begin, sh.runs[q].end);
           }
       },
-      [&](int t, const auto& settled) { // the share's range is written back: final
-        const Share mine = share(np, t, nt);
-        then(mine.begin, mine.end, t, settled);
-      });
+      beside, then);
 }
 #endif
 
@@ -549,8 +551,9 @@ template <class Model, class T, class Domain, class Sink>
 void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
                     int threads) {
-  evaluate_pairs(model, p, neighbors, dom, dt, sink, buffers, threads,
-                 [](std::size_t, std::size_t, int, const auto&) {});
+  evaluate_pairs(
+      model, p, neighbors, dom, dt, sink, buffers, threads, [](std::size_t, std::size_t, int) {},
+      [](std::size_t, std::size_t, int, const auto&) {});
 }
 
 /// The same, with then(begin, end, t, settled) called once for each of the threads' ranges of
@@ -570,10 +573,27 @@ template <class Model, class T, class Domain, class Sink, class Then>
 void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
                     int threads, const Then& then) {
+  evaluate_pairs(
+      model, p, neighbors, dom, dt, sink, buffers, threads, [](std::size_t, std::size_t, int) {},
+      then);
+}
+
+/// The same, with beside(begin, end, t) called before then() for the same range on the same
+/// thread, possibly before the range's pair forces are final (right after the share's pairs
+/// are evaluated, before they are written back): for work that reads the range's positions,
+/// velocities and spins but neither reads nor writes forces or torques (the driver evaluates
+/// its wall contacts there and adds their forces in then()). Its time counts toward the thread's
+/// in the balance, which gives the thread fewer pairs in return; the same limits as then()
+/// apply. With one thread: beside(0, p.size(), 0) after the kernel, then then().
+template <class Model, class T, class Domain, class Sink, class Beside, class Then>
+void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
+                    const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
+                    int threads, const Beside& beside, const Then& then) {
   auto& list = neighbors.pairs();
   const int nt = detail::usable_threads(threads);
   if (nt == 1) {
     evaluate_pairs(model, p, list, dom, dt, sink);
+    beside(std::size_t(0), p.size(), 0);
     then(std::size_t(0), p.size(), 0, [] {});
     return;
   }
@@ -583,11 +603,20 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
   if (!inc.split_for(nt) || b.balance.pending())
     inc.split(b.balance.bounds(list.size(), nt));
   b.resize(nt);
+  // The threads' ranges of the particles: an even split, whatever the pairs' shares.
+  auto range_beside = [&](int t) {
+    const detail::Share mine = detail::share(p.size(), t, nt);
+    beside(mine.begin, mine.end, t);
+  };
+  auto range_then = [&](int t, const auto& settled) {
+    const detail::Share mine = detail::share(p.size(), t, nt);
+    then(mine.begin, mine.end, t, settled);
+  };
   bool done = false;
 #if WETDEM_HAS_LANES
   if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
     if (detail::cpu_has_avx() && detail::lanes_enabled()) {
-      detail::evaluate_pairs_lanes(model, p, list, dom, dt, inc, b, nt, then);
+      detail::evaluate_pairs_lanes(model, p, list, dom, dt, inc, b, nt, range_beside, range_then);
       done = true;
     }
   }
@@ -603,10 +632,7 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
           for (int u = 0; u < nt; ++u)
             await(u);
         },
-        [&](int t, const auto& settled) {
-          const detail::Share mine = detail::share(p.size(), t, nt);
-          then(mine.begin, mine.end, t, settled);
-        });
+        range_beside, range_then);
   b.balance.update();
   for (const Sink& local : b.sinks)
     sink.append(local);

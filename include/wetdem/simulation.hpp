@@ -213,10 +213,11 @@ private:
 
   /// Forces at the current positions, added to the reset ones (gravity); events are appended to
   /// this step's lists and handed to the liquid policy. With `kick`, the step's second half too:
-  /// each thread's range of particles gets its wall forces and then its kick as soon as its pair
-  /// forces are final, inside the pair kernel's parallel region (walls and kick took two more
-  /// regions after it, and the walls ran on one thread). The liquid policy, which reads the
-  /// events and changes only liquid, follows.
+  /// each thread evaluates its range's wall contacts as soon as its pairs are evaluated (timed
+  /// with them, so the balance gives it fewer pairs), and adds their forces and kicks the range
+  /// as soon as its pair forces are final, inside the pair kernel's parallel region (walls and
+  /// kick took two more regions after it, and the walls ran on one thread). The liquid policy,
+  /// which reads the events and changes only liquid, follows.
   void compute_forces(bool rebuild, T dt, bool kick = false) {
     if (rebuild)
       detect();
@@ -227,9 +228,12 @@ private:
       s.clear();
     evaluate_pairs(
         model_, particles_, neighbors_, domain_, dt, pair_events_, pair_buffers_, params_.threads,
-        [&](std::size_t begin, std::size_t end, int t, const auto& settled) {
+        [&](std::size_t begin, std::size_t end, int t) {
           walls_.evaluate_range(wall_model_, particles_, dt, wall_sinks_[std::size_t(t)], begin,
                                 end);
+        },
+        [&](std::size_t begin, std::size_t end, int, const auto& settled) {
+          walls_.apply_range(particles_, begin, end);
           if (kick) {
             settled(); // other threads may still read these velocities
             VelocityVerlet<T>::second_half(particles_, params_.dt, begin, end, Model::rotation);

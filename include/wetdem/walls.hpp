@@ -145,15 +145,19 @@ public:
   template <class Sink> void evaluate(const Model& model, Particles<T>& p, T dt, Sink& sink) {
     prepare_ranges();
     evaluate_range(model, p, dt, sink, 0, p.size());
+    apply_range(p, 0, p.size());
     sum_loads();
   }
 
-  /// evaluate() in pieces, for a parallel region: prepare_ranges() on one thread, then
-  /// evaluate_range on disjoint ranges of particles that together cover them all, at once on
-  /// several threads (each with a sink of its own; each range's events come in slot order),
-  /// then sum_loads() on one thread, with no rebuild in between. Forces, torques and loads are
-  /// bitwise evaluate()'s: each particle's wall forces are added in list order (its contacts
-  /// are only in its range's call), and each wall's load is summed in list order by sum_loads.
+  /// evaluate() in pieces, for a parallel region: prepare_ranges() on one thread; then, for
+  /// disjoint ranges of particles that together cover them all, evaluate_range and later
+  /// apply_range on each, at once on several threads (each with a sink of its own; each range's
+  /// events come in slot order); then sum_loads() on one thread, with no rebuild in between.
+  /// evaluate_range reads positions, velocities and spins and writes only the contacts' history
+  /// and their parts (force, torque): it may run while the pair forces are still being summed.
+  /// apply_range adds the parts to the particles' forces and torques. Forces, torques and loads
+  /// are bitwise evaluate()'s: each particle's wall forces are added in list order (its contacts
+  /// are only in its range's calls), and each wall's load is summed in list order by sum_loads.
   /// (A range left out would leave its contacts' parts from an earlier call in the loads.)
   void prepare_ranges() {
     for (std::size_t k = 0; k < types; ++k)
@@ -161,8 +165,8 @@ public:
   }
   /// The contacts of particles [begin, end) (after prepare_ranges).
   template <class Sink>
-  void evaluate_range(const Model& model, Particles<T>& p, T dt, Sink& sink, std::size_t begin,
-                      std::size_t end) {
+  void evaluate_range(const Model& model, const Particles<T>& p, T dt, Sink& sink,
+                      std::size_t begin, std::size_t end) {
     Index offset = 0;
     for_each_type([&](auto& walls, auto& list, auto K) {
       WETDEM_ASSERT(parts_[decltype(K)::value].size() == list.size()); // prepare_ranges first
@@ -170,6 +174,19 @@ public:
                     end);
       offset += Index(list.size());
     });
+  }
+  /// Adds the parts of the contacts of particles [begin, end) (after their evaluate_range) to
+  /// the particles' forces and torques, in list order.
+  void apply_range(Particles<T>& p, std::size_t begin, std::size_t end) const {
+    for (std::size_t k = 0; k < types; ++k)
+      for (std::size_t c = 0; c < lists_[k].size(); ++c) {
+        const Index a = lists_[k].particle[c];
+        if (a < begin || a >= end || !parts_[k][c].acts)
+          continue;
+        p.f[a] += parts_[k][c].force;
+        if constexpr (Model::has_tangential)
+          p.torque[a] += parts_[k][c].spin;
+      }
   }
   /// Each wall's load from its contacts' parts, in list order (after every range).
   void sum_loads() {
@@ -253,13 +270,15 @@ private:
 
   /// What one contact exerts on its wall (force and torque about the origin, with the
   /// particle's sign), if anything.
+  /// A contact's force on its particle, its torque about the origin (for the load) and its
+  /// torque about the particle's centre.
   struct Part {
-    Vec3<T> force = Vec3<T>::Zero(), torque = Vec3<T>::Zero();
+    Vec3<T> force = Vec3<T>::Zero(), torque = Vec3<T>::Zero(), spin = Vec3<T>::Zero();
     bool acts = false;
   };
 
   template <class Sink, class WV>
-  void evaluate_type(const Model& model, Particles<T>& p, T dt, Sink& sink, Index offset,
+  void evaluate_type(const Model& model, const Particles<T>& p, T dt, Sink& sink, Index offset,
                      const WV& walls, list_type& list, std::vector<Part>& parts, std::size_t begin,
                      std::size_t end) {
     WallPoint<T> wp;
@@ -286,11 +305,12 @@ private:
       EventRecorder<Sink> rec{sink, Index(offset + k)};
       model.evaluate(c, s, f, rec);
       const Vec3<T> F = f.tangential - f.normal * c.n;
-      p.f[a] += F;
       const Vec3<T> point = p.x[a] + wp.distance * c.n;
-      parts[k] = {F, point.cross(F), true};
+      parts[k].force = F;
+      parts[k].torque = point.cross(F);
       if constexpr (Model::has_tangential)
-        p.torque[a] += wp.distance * c.n.cross(f.tangential);
+        parts[k].spin = wp.distance * c.n.cross(f.tangential);
+      parts[k].acts = true;
     }
   }
 
