@@ -696,3 +696,81 @@ TEST_CASE("evaluate_pairs' then() gets every range once, its forces final", "[th
     }
   detail::lanes_enabled() = true;
 }
+
+TEST_CASE("evaluate_pairs' first() runs ahead of the kernel, and a stale verdict stops it",
+          "[threads]") {
+  // first() is the driver's first half of the step (kick, drift, force reset) on each thread's
+  // range, inside the kernel's region: forces, motion and events must be bitwise those of the
+  // separate calls (the serial first half, then the serial kernel), each particle passed once.
+  // When one range's first() reports stale lists, every first() still runs, nothing is
+  // evaluated (the forces stay the reset ones, no event, no beside() or then()) and the call
+  // returns false. One to four threads, both kernels.
+  const double dt = 1e-5;
+  const Vec3<double> g(0, 0, -9.81);
+  for (int threads : {1, 2, 3, 4})
+    for (bool lanes : {true, false}) {
+      detail::lanes_enabled() = lanes;
+      WetTwin t(17, 2000, 0.016);
+      std::size_t events = 0;
+      for (int call = 0; call < 10; ++call) {
+        const bool stale = call == 9;
+        VelocityVerlet<>::first_half(t.p, dt, 1, Rotation::on, [&](std::size_t b, std::size_t e) {
+          t.p.reset_forces(g, b, e);
+        });
+        const std::vector<Vec3<double>> reset = t.p.f;
+        t.ev_serial.clear();
+        t.ev_threaded.clear();
+        evaluate_pairs(t.model, t.p, t.serial.pairs(), t.box, dt, t.ev_serial);
+        std::vector<int> passed(t.q.size(), 0);
+        int later = 0;
+        const bool evaluated = evaluate_pairs(
+            t.model, t.q, t.threaded, t.box, dt, t.ev_threaded, t.buffers, threads,
+            [&](std::size_t begin, std::size_t end, int) {
+              VelocityVerlet<>::first_half(t.q, dt, begin, end, Rotation::on,
+                                           [&](std::size_t b, std::size_t e) {
+                                             t.q.reset_forces(g, b, e);
+                                             for (std::size_t k = b; k < e; ++k)
+                                               ++passed[k];
+                                           });
+              return !(stale && begin == 0);
+            },
+            [&](std::size_t, std::size_t, int) {
+#ifdef _OPENMP
+#pragma omp atomic
+#endif
+              ++later;
+            },
+            [&](std::size_t, std::size_t, int, const auto&) {
+#ifdef _OPENMP
+#pragma omp atomic
+#endif
+              ++later;
+            });
+        CHECK(std::count(passed.begin(), passed.end(), 1) == long(t.q.size()));
+        CHECK(std::memcmp(t.q.x.data(), t.p.x.data(), t.p.size() * sizeof(t.p.x[0])) == 0);
+        CHECK(std::memcmp(t.q.v.data(), t.p.v.data(), t.p.size() * sizeof(t.p.v[0])) == 0);
+        if (stale) {
+          CHECK_FALSE(evaluated);
+          CHECK(later == 0);
+          CHECK(t.ev_threaded.size() == 0);
+          CHECK(std::memcmp(t.q.f.data(), reset.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
+          break;
+        }
+        CHECK(evaluated);
+        CHECK(later == 2 * detail::usable_threads(threads));
+        CHECK(std::memcmp(t.q.f.data(), t.p.f.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
+        CHECK(std::memcmp(t.q.torque.data(), t.p.torque.data(), t.p.size() * sizeof(t.p.f[0])) ==
+              0);
+        REQUIRE(t.ev_serial.size() == t.ev_threaded.size());
+        events += t.ev_serial.size();
+        for (Particles<>* s : {&t.p, &t.q}) // the second half, for the next call's first
+          VelocityVerlet<>::second_half(*s, dt);
+        if (call % 3 == 2) {
+          t.serial.rebuild(t.p, t.box);
+          t.threaded.rebuild(t.q, t.box, threads);
+        }
+      }
+      CHECK(events > 0);
+    }
+  detail::lanes_enabled() = true;
+}

@@ -215,6 +215,7 @@ namespace detail {
 
 struct alignas(64) ReadyFlag {
   std::atomic<std::uint64_t> epoch{0};
+  bool held = true; ///< a first(): whether the lists still hold (written before epoch)
 };
 
 /// Waits until `flag` is set for the current region: spinning for a while, then yielding the
@@ -231,21 +232,36 @@ inline void wait_for(const ReadyFlag& flag, std::uint64_t epoch) {
 }
 
 /// How the threads of pair_region order its phases without barriers: per share, each on a
-/// cache line of its own, the region (epoch) whose copy of the share's ghosts is complete
-/// (ready), and whose evaluation of the share is (done). The calling thread's, as GhostCopies.
+/// cache line of its own, the region (epoch) whose first() on the share's range of particles
+/// is complete (first, with its verdict), whose copy of the share's ghosts is (ready), and
+/// whose evaluation of the share is (done). The calling thread's, as GhostCopies.
 class RegionFlags {
 public:
   /// Starts a region of n shares: flags of earlier regions no longer count.
   void open(int n) {
     if (shares_ < std::size_t(n)) {
       shares_ = std::size_t(n);
+      first_.reset(new ReadyFlag[shares_]);
       ready_.reset(new ReadyFlag[shares_]);
       done_.reset(new ReadyFlag[shares_]);
     }
     ++epoch_;
   }
+  void mark_first(int t, bool held) const {
+    first_[std::size_t(t)].held = held;
+    mark(first_, t);
+  }
   void mark_ready(int t) const { mark(ready_, t); }
   void mark_done(int t) const { mark(done_, t); }
+  /// Waits for every share's first(); whether all of them found the lists still holding.
+  bool await_firsts(int n) const {
+    bool held = true;
+    for (int u = 0; u < n; ++u) {
+      wait_for(first_[std::size_t(u)], epoch_);
+      held = held && first_[std::size_t(u)].held;
+    }
+    return held;
+  }
   void await_ready(int t) const { wait_for(ready_[std::size_t(t)], epoch_); }
   void await_done(int t) const { wait_for(done_[std::size_t(t)], epoch_); }
 
@@ -253,7 +269,7 @@ private:
   void mark(const std::unique_ptr<ReadyFlag[]>& flags, int t) const {
     flags[std::size_t(t)].epoch.store(epoch_, std::memory_order_release);
   }
-  std::unique_ptr<ReadyFlag[]> ready_, done_;
+  std::unique_ptr<ReadyFlag[]> first_, ready_, done_;
   std::size_t shares_ = 0;
   std::uint64_t epoch_ = 0; ///< the current region's number
 };
@@ -319,31 +335,89 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
   });
 }
 
-/// The threaded kernel's parallel region. Each thread, for its shares t: copy_ghosts (of share
-/// t + 1, first, so that the next share's thread does not wait for this one's packing) and
-/// prepare(t) (the lane kernel packs what the share reads), all before any thread writes history (a
-/// barrier, or with chained ghosts, PairIncidence::ghosts_chained, each share waiting for its own
-/// ghosts' copy alone: at a barrier both threads waited for the slower, 3-6 us per step); then each
-/// share's ghosts (events dropped; adding only to the straddling particles the share owns, or to
-/// the share's own store) and its own slots (history kept, events to its sink), then beside(t)
-/// (the caller's work that needs no pair force, such as the driver's wall contacts), all timed
-/// for the balance; then finish(t, await), where await(u) waits until share u is evaluated (the
-/// lane kernel writes back its range, first the particles its own store sums, then each other
-/// owner's once that owner is done: no barrier that held every thread until the slowest
-/// finished); then then(t, settled) (the caller's work on what finish(t) made final), where
-/// settled() waits until every share is evaluated. beside() runs after the share is marked
-/// done, so nobody waits for it, and inside the share's time, so the balance gives that thread
-/// fewer pairs; then() is not timed: on two threads what it does comes after the write-back,
-/// which waits for the other share, and counted in (the driver's walls were there once, all on
-/// thread 0 in a bed on a floor) it only made thread 0 wait longer (two-thread wet step 1.3 %
-/// slower than without). run(t, list,
-/// begin, end, events, skip) evaluates slots of a list for share t; a kernel that adds to the
-/// particles themselves must add to none that skip flags.
-template <class State, class T, class Sink, class Prepare, class Run, class Finish, class Beside,
-          class Then>
-void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
-                 int nt, const Prepare& prepare, const Run& run, const Finish& finish,
-                 const Beside& beside, const Then& then) {
+/// What the caller of the threaded kernel runs on each thread's range of the particles
+/// (share(np, t, nt)) inside its parallel region (evaluate_pairs explains each).
+template <class First, class Beside, class Then> struct RangeHooks {
+  using first_type = First;
+  const First& first;
+  const Beside& beside;
+  const Then& then;
+};
+/// No first(): the region reads the particles as they are.
+struct NoFirst {
+  bool operator()(std::size_t, std::size_t, int) const { return true; }
+};
+
+/// pair_region's part after the packing, on the calling thread's shares.
+template <class State, class T, class Sink, class Run, class Finish, class Hooks>
+void evaluate_shares(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
+                     int nt, std::size_t np, const Run& run, const Finish& finish,
+                     const Hooks& hooks, GhostCopies<State>& ghost_copy, const RegionFlags& flags,
+                     bool chained) {
+  each_share(nt, [&](int t) {
+    // Share 0 has no ghosts.
+    if (chained && t > 0)
+      flags.await_ready(t);
+    const double start = wall_seconds();
+    PairList<State>& ghosts = ghost_copy.lists[std::size_t(t)];
+    NoEvents dropped;
+    if (ghosts.size() > 0)
+      run(t, ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
+    Sink& local = b.sinks[std::size_t(t)];
+    local.clear();
+    const std::size_t begin = inc.bounds()[std::size_t(t)];
+    const std::size_t end = inc.bounds()[std::size_t(t) + 1];
+    if (begin < end)
+      run(t, list, begin, end, local, inc.skip(t, false));
+    flags.mark_done(t);
+    const Share mine = share(np, t, nt);
+    hooks.beside(mine.begin, mine.end, t);
+    ghost_copy.seconds[std::size_t(t)] += wall_seconds() - start;
+  });
+  each_share(nt, [&](int t) { finish(t, [&](int u) { flags.await_done(u); }); });
+  each_share(nt, [&](int t) {
+    b.balance.record(t, ghost_copy.seconds[std::size_t(t)],
+                     inc.bounds()[std::size_t(t) + 1] - inc.bounds()[std::size_t(t)]);
+    // Until every share is evaluated threads read the particles (the one-pair blocks of a lane
+    // kernel read positions and velocities in place).
+    const Share mine = share(np, t, nt);
+    hooks.then(mine.begin, mine.end, t, [&] {
+      for (int u = 0; u < nt; ++u)
+        flags.await_done(u);
+    });
+  });
+}
+
+/// The threaded kernel's parallel region. Each thread, for its shares t: first (the caller's
+/// pass over the share's range of the particles, if any); copy_ghosts (of share t + 1, first,
+/// so that the next share's thread does not wait for this one's packing) and prepare(t) (the
+/// lane kernel packs the share's own range of the particles), all before any thread writes
+/// history; with a first(), a wait for every share's
+/// (if one found the lists stale, the region ends here and returns false); pack_halo(t) (the lane
+/// kernel packs the other ranges' particles the share reads); then (after a barrier, or with
+/// chained ghosts, PairIncidence::ghosts_chained, each share waiting for its own ghosts' copy
+/// alone: at a barrier both threads waited for the slower, 3-6 us per step) each share's ghosts
+/// (events dropped; adding only to the straddling particles the share owns, or to the share's own
+/// store) and its own slots (history kept, events to its sink), then beside(t) (the caller's work
+/// that needs no pair force, such as the driver's wall contacts), all timed for the balance; then
+/// finish(t, await), where await(u) waits until share u is evaluated (the lane kernel writes back
+/// its range, first the particles its own store sums, then each other owner's once that owner is
+/// done: no barrier that held every thread until the slowest finished); then then(t, settled) (the
+/// caller's work on what finish(t) made final), where settled() waits until every share is
+/// evaluated. beside() runs after the share is marked done, so nobody waits for it, and inside the
+/// share's time, so the balance gives that thread fewer pairs; then() is not timed: on two threads
+/// what it does comes after the write-back, which waits for the other share, and counted in (the
+/// driver's walls were there once, all on thread 0 in a bed on a floor) it only made thread 0 wait
+/// longer (two-thread wet step 1.3 % slower than without). first() is not timed either (it
+/// covers an even split of the particles, whatever the pairs' shares). run(t, list, begin, end,
+/// events, skip) evaluates slots of a list for share t; a kernel that adds to the particles
+/// themselves must add to none that skip flags.
+template <class State, class T, class Sink, class Prepare, class PackHalo, class Run, class Finish,
+          class Hooks>
+bool pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
+                 int nt, std::size_t np, const Prepare& prepare, const PackHalo& pack_halo,
+                 const Run& run, const Finish& finish, const Hooks& hooks) {
+  constexpr bool has_first = !std::is_same_v<typename Hooks::first_type, NoFirst>;
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
   RegionFlags& flags = region_flags();
   flags.open(nt);
@@ -355,45 +429,26 @@ void pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
 #pragma omp parallel num_threads(nt)
 #endif
   {
-    // The copies first: the next share's thread waits for them, not for this one's packing.
+    if constexpr (has_first)
+      each_share(nt, [&](int t) {
+        const Share mine = share(np, t, nt);
+        flags.mark_first(t, hooks.first(mine.begin, mine.end, t));
+      });
+    // The copies before the packing: the next share's thread waits for them.
     copy_ghosts(list, inc, nt, ghost_copy, flags);
     each_share(nt, prepare);
+    // Every thread reads the same verdicts, so all go on or all stop (the barrier below).
+    if (!has_first || flags.await_firsts(nt)) {
+      each_share(nt, pack_halo);
 #ifdef _OPENMP
-    if (!chained) {
+      if (!chained) {
 #pragma omp barrier
-    }
+      }
 #endif
-    each_share(nt, [&](int t) {
-      // Share 0 has no ghosts.
-      if (chained && t > 0)
-        flags.await_ready(t);
-      const double start = wall_seconds();
-      PairList<State>& ghosts = ghost_copy.lists[std::size_t(t)];
-      NoEvents dropped;
-      if (ghosts.size() > 0)
-        run(t, ghosts, std::size_t(0), ghosts.size(), dropped, inc.skip(t, true));
-      Sink& local = b.sinks[std::size_t(t)];
-      local.clear();
-      const std::size_t begin = inc.bounds()[std::size_t(t)];
-      const std::size_t end = inc.bounds()[std::size_t(t) + 1];
-      if (begin < end)
-        run(t, list, begin, end, local, inc.skip(t, false));
-      flags.mark_done(t);
-      beside(t);
-      ghost_copy.seconds[std::size_t(t)] += wall_seconds() - start;
-    });
-    each_share(nt, [&](int t) { finish(t, [&](int u) { flags.await_done(u); }); });
-    each_share(nt, [&](int t) {
-      b.balance.record(t, ghost_copy.seconds[std::size_t(t)],
-                       inc.bounds()[std::size_t(t) + 1] - inc.bounds()[std::size_t(t)]);
-      // Until every share is evaluated threads read the particles (the one-pair blocks of a lane
-      // kernel read positions and velocities in place).
-      then(t, [&] {
-        for (int u = 0; u < nt; ++u)
-          flags.await_done(u);
-      });
-    });
+      evaluate_shares(list, inc, b, nt, np, run, finish, hooks, ghost_copy, flags, chained);
+    }
   }
+  return !has_first || flags.await_firsts(nt);
 }
 
 #if WETDEM_HAS_LANES
@@ -476,15 +531,15 @@ void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidenc
 /// Each thread writes only its own range: written back by their owners, the particles of
 /// runs that alternate between owners shared cache lines that both threads wrote at once
 /// (the 90,000-sphere bed's two-thread step 9 % slower than with one shared store).
-template <class Model, class Domain, class Sink, class Beside, class Then>
-void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
+template <class Model, class Domain, class Sink, class Hooks>
+bool evaluate_pairs_lanes(const Model& model, Particles<double>& p,
                           PairList<typename Model::state_type>& list, const Domain& box, double dt,
                           const PairIncidence& inc, PairForceBuffers<double, Sink>& b, int nt,
-                          const Beside& beside, const Then& then) {
+                          const Hooks& hooks) {
   std::vector<LaneShare>& shares = lane_shares(nt);
   const std::size_t np = p.size();
-  pair_region(
-      list, inc, b, nt,
+  return pair_region(
+      list, inc, b, nt, np,
       [&](int t) {
         LaneShare& sh = shares[std::size_t(t)];
         const Share mine = share(np, t, nt);
@@ -496,10 +551,13 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
         s.resize(np, Model::has_tangential);
         s.set_shifts(box);
         s.pack(p, mine.begin, mine.end);
+      },
+      [&](int t) {
+        LaneShare& sh = shares[std::size_t(t)];
         for (const Share& run : sh.halo)
-          s.pack_motion(p, run.begin, run.end);
+          sh.store.pack_motion(p, run.begin, run.end);
         for (Index a : sh.halo_owned)
-          s.pack_sums(p, a);
+          sh.store.pack_sums(p, a);
       },
       [&](int t, auto& pairs, std::size_t begin, std::size_t end, auto& events,
           const std::uint8_t*) {
@@ -516,10 +574,66 @@ void evaluate_pairs_lanes(const Model& model, Particles<double>& p,
             shares[std::size_t(sh.owner[q])].store.unpack(p, sh.runs[q].begin, sh.runs[q].end);
           }
       },
-      beside, then);
+      hooks);
 }
 #endif
 
+} // namespace detail
+
+namespace detail {
+/// The threaded evaluate_pairs with its hooks (RangeHooks); false where first() found the lists
+/// stale (nothing evaluated).
+template <class Model, class T, class Domain, class Sink, class Hooks>
+bool evaluate_pairs_hooked(const Model& model, Particles<T>& p,
+                           NeighborList<Model, Domain>& neighbors, const Domain& dom, T dt,
+                           Sink& sink, PairForceBuffers<T, Sink>& buffers, int threads,
+                           const Hooks& hooks) {
+  constexpr bool has_first = !std::is_same_v<typename Hooks::first_type, NoFirst>;
+  auto& list = neighbors.pairs();
+  const int nt = usable_threads(threads);
+  if (nt == 1) {
+    if constexpr (has_first)
+      if (!hooks.first(std::size_t(0), p.size(), 0))
+        return false;
+    evaluate_pairs(model, p, list, dom, dt, sink);
+    hooks.beside(std::size_t(0), p.size(), 0);
+    hooks.then(std::size_t(0), p.size(), 0, [] {});
+    return true;
+  }
+  const PairIncidence& inc = neighbors.incidence(p.size());
+  auto& b = buffers;
+  b.balance.prepare(nt);
+  if (!inc.split_for(nt) || b.balance.pending())
+    inc.split(b.balance.bounds(list.size(), nt));
+  b.resize(nt);
+  bool evaluated = false, done = false;
+#if WETDEM_HAS_LANES
+  if constexpr (lane_kernel_fits<Model, T, Domain>::value) {
+    if (cpu_has_avx() && lanes_enabled()) {
+      evaluated = evaluate_pairs_lanes(model, p, list, dom, dt, inc, b, nt, hooks);
+      done = true;
+    }
+  }
+#endif
+  if (!done)
+    evaluated = pair_region(
+        list, inc, b, nt, p.size(), [](int) {}, [](int) {},
+        [&](int, auto& pairs, std::size_t begin, std::size_t end, auto& events,
+            const std::uint8_t* skip) {
+          pair_range<true>(model, p, pairs, dom, begin, end, dt, events, skip);
+        },
+        [&](int, const auto& await) { // a range's particles are summed by any share's thread
+          for (int u = 0; u < nt; ++u)
+            await(u);
+        },
+        hooks);
+  if (!evaluated)
+    return false;
+  b.balance.update();
+  for (const Sink& local : b.sinks)
+    sink.append(local);
+  return true;
+}
 } // namespace detail
 
 /// The threaded kernel: `threads` threads evaluate contiguous shares of the pair list, sized by
@@ -589,53 +703,32 @@ template <class Model, class T, class Domain, class Sink, class Beside, class Th
 void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
                     int threads, const Beside& beside, const Then& then) {
-  auto& list = neighbors.pairs();
-  const int nt = detail::usable_threads(threads);
-  if (nt == 1) {
-    evaluate_pairs(model, p, list, dom, dt, sink);
-    beside(std::size_t(0), p.size(), 0);
-    then(std::size_t(0), p.size(), 0, [] {});
-    return;
-  }
-  const PairIncidence& inc = neighbors.incidence(p.size());
-  auto& b = buffers;
-  b.balance.prepare(nt);
-  if (!inc.split_for(nt) || b.balance.pending())
-    inc.split(b.balance.bounds(list.size(), nt));
-  b.resize(nt);
-  // The threads' ranges of the particles: an even split, whatever the pairs' shares.
-  auto range_beside = [&](int t) {
-    const detail::Share mine = detail::share(p.size(), t, nt);
-    beside(mine.begin, mine.end, t);
-  };
-  auto range_then = [&](int t, const auto& settled) {
-    const detail::Share mine = detail::share(p.size(), t, nt);
-    then(mine.begin, mine.end, t, settled);
-  };
-  bool done = false;
-#if WETDEM_HAS_LANES
-  if constexpr (detail::lane_kernel_fits<Model, T, Domain>::value) {
-    if (detail::cpu_has_avx() && detail::lanes_enabled()) {
-      detail::evaluate_pairs_lanes(model, p, list, dom, dt, inc, b, nt, range_beside, range_then);
-      done = true;
-    }
-  }
-#endif
-  if (!done)
-    detail::pair_region(
-        list, inc, b, nt, [](int) {},
-        [&](int, auto& pairs, std::size_t begin, std::size_t end, auto& events,
-            const std::uint8_t* skip) {
-          detail::pair_range<true>(model, p, pairs, dom, begin, end, dt, events, skip);
-        },
-        [&](int, const auto& await) { // a range's particles are summed by any share's thread
-          for (int u = 0; u < nt; ++u)
-            await(u);
-        },
-        range_beside, range_then);
-  b.balance.update();
-  for (const Sink& local : b.sinks)
-    sink.append(local);
+  detail::evaluate_pairs_hooked(
+      model, p, neighbors, dom, dt, sink, buffers, threads,
+      detail::RangeHooks<detail::NoFirst, Beside, Then>{detail::NoFirst{}, beside, then});
+}
+
+/// The same, with first(begin, end, t) called for each thread's range before anything else, in
+/// the kernel's parallel region (one region instead of two: the driver's first half of the
+/// step, drift, skin check and force reset, runs there): first() may change anything of its own
+/// range of the particles (positions, velocities, spins, forces, torques), and returns whether
+/// the contact lists still hold for them. Where every call says so, the pairs are evaluated as
+/// above (beside, then) and evaluate_pairs returns true; otherwise nothing else happens, no
+/// event is recorded, and it returns false (the caller rebuilds the lists and evaluates again,
+/// without a first()). first() runs on an even split, with no wait before it: it must touch its
+/// own range only; the same limits as then() apply. With one thread: first(0, p.size(), 0),
+/// then as above if it returned true.
+template <class Model, class T, class Domain, class Sink, class First, class Beside, class Then>
+bool evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
+                    const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
+                    int threads, const First& first, const Beside& beside, const Then& then) {
+  static_assert(
+      std::is_convertible_v<std::invoke_result_t<const First&, std::size_t, std::size_t, int>,
+                            bool>,
+      "first(begin, end, t) returns whether the contact lists still hold");
+  return detail::evaluate_pairs_hooked(
+      model, p, neighbors, dom, dt, sink, buffers, threads,
+      detail::RangeHooks<First, Beside, Then>{first, beside, then});
 }
 
 } // namespace wetdem

@@ -123,22 +123,27 @@ public:
     }
     // Walls move first (they do not depend on the particles): the skin check then knows their
     // travel, and runs with the force reset in the integrator's pass, chunk by chunk (fused:
-    // one sweep and one parallel region instead of three).
+    // one sweep instead of three). Unless the lists are known to be stale already, that pass
+    // runs in the pair kernel's parallel region, on each thread's range (one region instead of
+    // two); where it finds them stale, the kernel stops and the lists are rebuilt first.
     walls_.move(params_.dt);
     TravelCheck<T> travel = neighbors_.travel_check(particles_, walls_.travel());
-    VelocityVerlet<T>::first_half(particles_, params_.dt, params_.threads, Model::rotation,
-                                  [&](std::size_t begin, std::size_t end) {
-                                    travel(begin, end);
-                                    particles_.reset_forces(params_.gravity, begin, end,
-                                                            Model::rotation);
-                                  });
-    const bool rebuild = travel.rebuild();
-    if (rebuild) {
-      // Slots of events recorded before a rebuild would point at the wrong contacts.
-      pair_events_.clear();
-      wall_events_.clear();
+    auto reset = [&](std::size_t begin, std::size_t end) {
+      travel(begin, end);
+      particles_.reset_forces(params_.gravity, begin, end, Model::rotation);
+    };
+    if (travel.rebuild()) {
+      VelocityVerlet<T>::first_half(particles_, params_.dt, params_.threads, Model::rotation,
+                                    reset);
+      rebuild_forces();
+    } else if (!compute_forces(false, params_.dt, true,
+                               [&](std::size_t begin, std::size_t end, int) {
+                                 VelocityVerlet<T>::first_half(particles_, params_.dt, begin, end,
+                                                               Model::rotation, reset);
+                                 return !travel.rebuild();
+                               })) {
+      rebuild_forces();
     }
-    compute_forces(rebuild, params_.dt, true);
     time_ += params_.dt;
     ++steps_;
   }
@@ -218,7 +223,18 @@ private:
   /// as soon as its pair forces are final, inside the pair kernel's parallel region (walls and
   /// kick took two more regions after it, and the walls ran on one thread). The liquid policy,
   /// which reads the events and changes only liquid, follows.
-  void compute_forces(bool rebuild, T dt, bool kick = false) {
+  /// The step's forces and kick after a rebuild.
+  void rebuild_forces() {
+    // Slots of events recorded before a rebuild would point at the wrong contacts.
+    pair_events_.clear();
+    wall_events_.clear();
+    compute_forces(true, params_.dt, true);
+  }
+
+  /// With a `first` (see evaluate_pairs), false where it found the lists stale: nothing else
+  /// happened then.
+  template <class First = detail::NoFirst>
+  bool compute_forces(bool rebuild, T dt, bool kick = false, const First& first = First{}) {
     if (rebuild)
       detect();
     const std::size_t pair_seen = pair_events_.size(), wall_seen = wall_events_.size();
@@ -226,8 +242,9 @@ private:
     wall_sinks_.resize(std::size_t(detail::usable_threads(params_.threads)));
     for (sink_type& s : wall_sinks_)
       s.clear();
-    evaluate_pairs(
+    const bool evaluated = evaluate_pairs(
         model_, particles_, neighbors_, domain_, dt, pair_events_, pair_buffers_, params_.threads,
+        first,
         [&](std::size_t begin, std::size_t end, int t) {
           walls_.evaluate_range(wall_model_, particles_, dt, wall_sinks_[std::size_t(t)], begin,
                                 end);
@@ -239,6 +256,8 @@ private:
             VelocityVerlet<T>::second_half(particles_, params_.dt, begin, end, Model::rotation);
           }
         });
+    if (!evaluated)
+      return false;
     walls_.sum_loads();
     wall_events_.merge(wall_sinks_);
     if (pair_events_.size() > pair_seen || wall_events_.size() > wall_seen) {
@@ -255,6 +274,7 @@ private:
 #endif
     }
     primed_ = true;
+    return true;
   }
 
   T liquid_total() const {

@@ -41,6 +41,13 @@ template <class T = double> struct VelocityVerlet {
   static void first_half(Particles<T>& p, T dt, int threads, Rotation rotation, const Then& then) {
     sweep<true>(p, T(0.5) * dt, dt, threads, rotation, then, {0, p.size()});
   }
+  /// first_half of particles [begin, end) alone, on the calling thread, with then() on its
+  /// pieces as above (for the first() of evaluate_pairs, which runs it on each thread's range).
+  template <class Then>
+  static void first_half(Particles<T>& p, T dt, std::size_t begin, std::size_t end,
+                         Rotation rotation, const Then& then) {
+    sweep<true>(p, T(0.5) * dt, dt, 1, rotation, then, {begin, end});
+  }
   static void second_half(Particles<T>& p, T dt, int threads = 1,
                           Rotation rotation = Rotation::on) {
     kick(p, T(0.5) * dt, threads, rotation);
