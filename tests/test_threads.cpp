@@ -702,75 +702,140 @@ TEST_CASE("evaluate_pairs' first() runs ahead of the kernel, and a stale verdict
   // first() is the driver's first half of the step (kick, drift, force reset) on each thread's
   // range, inside the kernel's region: forces, motion and events must be bitwise those of the
   // separate calls (the serial first half, then the serial kernel), each particle passed once.
-  // When one range's first() reports stale lists, every first() still runs, nothing is
-  // evaluated (the forces stay the reset ones, no event, no beside() or then()) and the call
-  // returns false. One to four threads, both kernels.
+  // Every fourth call one share's first() (a different share each time) reports stale lists:
+  // every first() still runs, nothing is evaluated (the forces stay the reset ones, no event,
+  // no beside() or then()) and the call returns false; after a rebuild the kernel without a
+  // first() must again give the serial bits. One to four threads, both kernels, and a team of
+  // one thread for three or four shares (nested inside another region).
   const double dt = 1e-5;
   const Vec3<double> g(0, 0, -9.81);
+#ifdef _OPENMP
+  const int levels = omp_get_max_active_levels();
+  const int dynamic = omp_get_dynamic();
+  omp_set_max_active_levels(1);
+  omp_set_dynamic(0);
+#endif
   for (int threads : {1, 2, 3, 4})
-    for (bool lanes : {true, false}) {
-      detail::lanes_enabled() = lanes;
-      WetTwin t(17, 2000, 0.016);
-      std::size_t events = 0;
-      for (int call = 0; call < 10; ++call) {
-        const bool stale = call == 9;
-        VelocityVerlet<>::first_half(t.p, dt, 1, Rotation::on, [&](std::size_t b, std::size_t e) {
-          t.p.reset_forces(g, b, e);
-        });
-        const std::vector<Vec3<double>> reset = t.p.f;
-        t.ev_serial.clear();
-        t.ev_threaded.clear();
-        evaluate_pairs(t.model, t.p, t.serial.pairs(), t.box, dt, t.ev_serial);
-        std::vector<int> passed(t.q.size(), 0);
-        int later = 0;
-        const bool evaluated = evaluate_pairs(
-            t.model, t.q, t.threaded, t.box, dt, t.ev_threaded, t.buffers, threads,
-            [&](std::size_t begin, std::size_t end, int) {
-              VelocityVerlet<>::first_half(t.q, dt, begin, end, Rotation::on,
-                                           [&](std::size_t b, std::size_t e) {
-                                             t.q.reset_forces(g, b, e);
-                                             for (std::size_t k = b; k < e; ++k)
-                                               ++passed[k];
-                                           });
-              return !(stale && begin == 0);
-            },
-            [&](std::size_t, std::size_t, int) {
+    for (bool nested : {false, true})
+      for (bool lanes : {true, false}) {
+        if (nested && threads < 3)
+          continue;
+        detail::lanes_enabled() = lanes;
+        WetTwin t(17, 2000, 0.016);
+        const int nt = detail::usable_threads(threads);
+        auto in_team = [&](const auto& call) { // on a team of one when nested
+          if (!nested) {
+            call();
+            return;
+          }
+#ifdef _OPENMP
+#pragma omp parallel num_threads(2)
+#pragma omp master
+#endif
+          call();
+        };
+        std::size_t events = 0;
+        for (int call = 0; call < 12; ++call) {
+          const bool stale = call % 4 == 3;
+          const int stale_share = (call / 4) % nt;
+          VelocityVerlet<>::first_half(t.p, dt, 1, Rotation::on, [&](std::size_t b, std::size_t e) {
+            t.p.reset_forces(g, b, e);
+          });
+          const std::vector<Vec3<double>> reset = t.p.f;
+          if (stale)
+            t.serial.rebuild(t.p, t.box);
+          t.ev_serial.clear();
+          t.ev_threaded.clear();
+          evaluate_pairs(t.model, t.p, t.serial.pairs(), t.box, dt, t.ev_serial);
+          std::vector<int> passed(t.q.size(), 0);
+          int later = 0;
+          auto count = [&] {
 #ifdef _OPENMP
 #pragma omp atomic
 #endif
-              ++later;
-            },
-            [&](std::size_t, std::size_t, int, const auto&) {
-#ifdef _OPENMP
-#pragma omp atomic
-#endif
-              ++later;
+            ++later;
+          };
+          bool evaluated = false;
+          in_team([&] {
+            evaluated = evaluate_pairs(
+                t.model, t.q, t.threaded, t.box, dt, t.ev_threaded, t.buffers, threads,
+                [&](std::size_t begin, std::size_t end, int share) {
+                  VelocityVerlet<>::first_half(t.q, dt, begin, end, Rotation::on,
+                                               [&](std::size_t b, std::size_t e) {
+                                                 t.q.reset_forces(g, b, e);
+                                                 for (std::size_t k = b; k < e; ++k)
+                                                   ++passed[k];
+                                               });
+                  return !(stale && share == stale_share);
+                },
+                [&](std::size_t, std::size_t, int) { count(); },
+                [&](std::size_t, std::size_t, int, const auto&) { count(); });
+          });
+          CHECK(std::count(passed.begin(), passed.end(), 1) == long(t.q.size()));
+          CHECK(evaluated == !stale);
+          if (stale) {
+            CHECK(later == 0);
+            CHECK(t.ev_threaded.size() == 0);
+            CHECK(std::memcmp(t.q.f.data(), reset.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
+            t.threaded.rebuild(t.q, t.box, threads);
+            in_team([&] {
+              evaluate_pairs(t.model, t.q, t.threaded, t.box, dt, t.ev_threaded, t.buffers,
+                             threads);
             });
-        CHECK(std::count(passed.begin(), passed.end(), 1) == long(t.q.size()));
-        CHECK(std::memcmp(t.q.x.data(), t.p.x.data(), t.p.size() * sizeof(t.p.x[0])) == 0);
-        CHECK(std::memcmp(t.q.v.data(), t.p.v.data(), t.p.size() * sizeof(t.p.v[0])) == 0);
-        if (stale) {
-          CHECK_FALSE(evaluated);
-          CHECK(later == 0);
-          CHECK(t.ev_threaded.size() == 0);
-          CHECK(std::memcmp(t.q.f.data(), reset.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
-          break;
+          } else {
+            CHECK(later == 2 * nt);
+          }
+          // (after the rebuilds, which wrap positions into the box)
+          CHECK(std::memcmp(t.q.x.data(), t.p.x.data(), t.p.size() * sizeof(t.p.x[0])) == 0);
+          CHECK(std::memcmp(t.q.v.data(), t.p.v.data(), t.p.size() * sizeof(t.p.v[0])) == 0);
+          CHECK(std::memcmp(t.q.f.data(), t.p.f.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
+          CHECK(std::memcmp(t.q.torque.data(), t.p.torque.data(), t.p.size() * sizeof(t.p.f[0])) ==
+                0);
+          REQUIRE(t.ev_serial.size() == t.ev_threaded.size());
+          for (std::size_t e = 0; e < t.ev_serial.size(); ++e) {
+            CHECK(t.ev_serial.events()[e].contact == t.ev_threaded.events()[e].contact);
+            CHECK(t.ev_serial.events()[e].kind == t.ev_threaded.events()[e].kind);
+          }
+          events += t.ev_serial.size();
+          for (Particles<>* s : {&t.p, &t.q}) // the second half, for the next call's first
+            VelocityVerlet<>::second_half(*s, dt);
         }
-        CHECK(evaluated);
-        CHECK(later == 2 * detail::usable_threads(threads));
-        CHECK(std::memcmp(t.q.f.data(), t.p.f.data(), t.p.size() * sizeof(t.p.f[0])) == 0);
-        CHECK(std::memcmp(t.q.torque.data(), t.p.torque.data(), t.p.size() * sizeof(t.p.f[0])) ==
-              0);
-        REQUIRE(t.ev_serial.size() == t.ev_threaded.size());
-        events += t.ev_serial.size();
-        for (Particles<>* s : {&t.p, &t.q}) // the second half, for the next call's first
-          VelocityVerlet<>::second_half(*s, dt);
-        if (call % 3 == 2) {
-          t.serial.rebuild(t.p, t.box);
-          t.threaded.rebuild(t.q, t.box, threads);
-        }
+        CHECK(events > 0);
       }
-      CHECK(events > 0);
-    }
   detail::lanes_enabled() = true;
+#ifdef _OPENMP
+  omp_set_max_active_levels(levels);
+  omp_set_dynamic(dynamic);
+#endif
+}
+
+TEST_CASE("the driver rebuilds its lists at the step a sphere passes half the skin", "[threads]") {
+  // One sphere in free flight at 0.1 m/s (dt 1e-5 s: 1 um per step, skin 0.2 mm) and one at
+  // rest 5 mm away: after priming, the list must be rebuilt exactly at the steps where the
+  // flyer's travel since the last rebuild exceeds half the skin (checked here on its own
+  // record of where the last rebuild left it), whether the skin check runs inside the pair
+  // kernel's region or before it. A step that found the lists stale and went on with them
+  // would never rebuild again.
+  using Dry = ContactModel<LinearViscoelastic<>>;
+  for (int threads : {1, 2}) {
+    Simulation<Dry>::Params params;
+    params.gravity = Vec3<double>::Zero();
+    params.threads = threads;
+    Simulation<Dry> sim(Dry(), params, Box<>());
+    auto& p = sim.particles();
+    p.add(Vec3<double>(0, 0, 0), 0.5e-3, 2000.0, Motion::free, Vec3<double>(0.1, 0, 0));
+    p.add(Vec3<double>(0, 5e-3, 0), 0.5e-3, 2000.0);
+    const double half_skin = 0.5 * params.skin;
+    std::size_t expected = 1; // the priming rebuild
+    Vec3<double> at_rebuild = p.x[0];
+    for (int step = 0; step < 450; ++step) {
+      sim.step();
+      if ((p.x[0] - at_rebuild).squaredNorm() > half_skin * half_skin) {
+        ++expected;
+        at_rebuild = p.x[0];
+      }
+      REQUIRE(sim.neighbors().rebuilds() == expected);
+    }
+    CHECK(expected == 5); // every 100 or 101 steps
+  }
 }

@@ -196,10 +196,10 @@ TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
     ranged.prepare_ranges();
     const std::vector<Vec3<double>> reset = q.f;
     for (auto [b, e] : {std::pair<std::size_t, std::size_t>{41, 60}, {17, 41}, {0, 17}})
-      ranged.evaluate_range(model, q, 1e-5, none, b, e);
+      ranged.evaluate_parts(model, q, 1e-5, none, b, e);
     CHECK(std::memcmp(reset.data(), q.f.data(), q.size() * sizeof(q.f[0])) == 0); // parts only
     for (auto [b, e] : {std::pair<std::size_t, std::size_t>{0, 17}, {41, 60}, {17, 41}})
-      ranged.apply_range(q, b, e);
+      ranged.apply_parts(q, b, e);
     ranged.sum_loads();
     CHECK(std::memcmp(p.f.data(), q.f.data(), p.size() * sizeof(p.f[0])) == 0);
     CHECK(std::memcmp(p.torque.data(), q.torque.data(), p.size() * sizeof(p.f[0])) == 0);

@@ -19,7 +19,7 @@ public:
   /// Appends another list's events (the per-thread lists of a threaded kernel, in thread order).
   void append(const ContactEvents& o) { events_.insert(events_.end(), o.begin(), o.end()); }
   /// Appends the events of several lists, each in slot order and no slot in two of them, in
-  /// slot order (the per-range lists of Walls::evaluate_range, so that the events come as one
+  /// slot order (the per-range lists of Walls::evaluate_parts, so that the events come as one
   /// evaluate() would record them).
   void merge(const std::vector<ContactEvents>& parts) {
     std::vector<std::size_t> at(parts.size(), 0);

@@ -335,17 +335,18 @@ void copy_ghosts(const PairList<State>& list, const PairIncidence& inc, int nt,
   });
 }
 
-/// What the caller of the threaded kernel runs on each thread's range of the particles
-/// (share(np, t, nt)) inside its parallel region (evaluate_pairs explains each).
-template <class First, class Beside, class Then> struct RangeHooks {
-  using first_type = First;
-  const First& first;
-  const Beside& beside;
-  const Then& then;
-};
 /// No first(): the region reads the particles as they are.
 struct NoFirst {
   bool operator()(std::size_t, std::size_t, int) const { return true; }
+};
+/// What the caller of the threaded kernel runs on each thread's range of the particles
+/// (share(np, t, nt)) inside its parallel region (evaluate_pairs explains each). It refers to
+/// the caller's hooks: made for one call, never stored.
+template <class First, class Beside, class Then> struct RangeHooks {
+  static constexpr bool has_first = !std::is_same_v<First, NoFirst>;
+  const First& first;
+  const Beside& beside;
+  const Then& then;
 };
 
 /// pair_region's part after the packing, on the calling thread's shares.
@@ -417,7 +418,7 @@ template <class State, class T, class Sink, class Prepare, class PackHalo, class
 bool pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
                  int nt, std::size_t np, const Prepare& prepare, const PackHalo& pack_halo,
                  const Run& run, const Finish& finish, const Hooks& hooks) {
-  constexpr bool has_first = !std::is_same_v<typename Hooks::first_type, NoFirst>;
+  constexpr bool has_first = Hooks::has_first;
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
   RegionFlags& flags = region_flags();
   flags.open(nt);
@@ -425,6 +426,7 @@ bool pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
   // after it copied: each thread then waits only for its own ghosts' copy (two threads: thread
   // 0 does not wait at all). Otherwise every copy must be taken before anyone writes history.
   const bool chained = inc.ghosts_chained();
+  bool held = true; // the verdict of the first()s, as thread 0 read it
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nt)
 #endif
@@ -438,7 +440,10 @@ bool pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
     copy_ghosts(list, inc, nt, ghost_copy, flags);
     each_share(nt, prepare);
     // Every thread reads the same verdicts, so all go on or all stop (the barrier below).
-    if (!has_first || flags.await_firsts(nt)) {
+    const bool go = !has_first || flags.await_firsts(nt);
+    if (thread_index() == 0)
+      held = go;
+    if (go) {
       each_share(nt, pack_halo);
 #ifdef _OPENMP
       if (!chained) {
@@ -448,7 +453,7 @@ bool pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
       evaluate_shares(list, inc, b, nt, np, run, finish, hooks, ghost_copy, flags, chained);
     }
   }
-  return !has_first || flags.await_firsts(nt);
+  return held;
 }
 
 #if WETDEM_HAS_LANES
@@ -588,7 +593,7 @@ bool evaluate_pairs_hooked(const Model& model, Particles<T>& p,
                            NeighborList<Model, Domain>& neighbors, const Domain& dom, T dt,
                            Sink& sink, PairForceBuffers<T, Sink>& buffers, int threads,
                            const Hooks& hooks) {
-  constexpr bool has_first = !std::is_same_v<typename Hooks::first_type, NoFirst>;
+  constexpr bool has_first = Hooks::has_first;
   auto& list = neighbors.pairs();
   const int nt = usable_threads(threads);
   if (nt == 1) {
@@ -703,9 +708,13 @@ template <class Model, class T, class Domain, class Sink, class Beside, class Th
 void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
                     const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
                     int threads, const Beside& beside, const Then& then) {
+  static_assert(std::is_void_v<std::invoke_result_t<const Beside&, std::size_t, std::size_t, int>>,
+                "beside(begin, end, t) returns nothing (a first() that returns whether the lists "
+                "hold goes before beside and then)");
+  const detail::NoFirst no_first;
   detail::evaluate_pairs_hooked(
       model, p, neighbors, dom, dt, sink, buffers, threads,
-      detail::RangeHooks<detail::NoFirst, Beside, Then>{detail::NoFirst{}, beside, then});
+      detail::RangeHooks<detail::NoFirst, Beside, Then>{no_first, beside, then});
 }
 
 /// The same, with first(begin, end, t) called for each thread's range before anything else, in
@@ -719,9 +728,10 @@ void evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Dom
 /// own range only; the same limits as then() apply. With one thread: first(0, p.size(), 0),
 /// then as above if it returned true.
 template <class Model, class T, class Domain, class Sink, class First, class Beside, class Then>
-bool evaluate_pairs(const Model& model, Particles<T>& p, NeighborList<Model, Domain>& neighbors,
-                    const Domain& dom, T dt, Sink& sink, PairForceBuffers<T, Sink>& buffers,
-                    int threads, const First& first, const Beside& beside, const Then& then) {
+[[nodiscard]] bool evaluate_pairs(const Model& model, Particles<T>& p,
+                                  NeighborList<Model, Domain>& neighbors, const Domain& dom, T dt,
+                                  Sink& sink, PairForceBuffers<T, Sink>& buffers, int threads,
+                                  const First& first, const Beside& beside, const Then& then) {
   static_assert(
       std::is_convertible_v<std::invoke_result_t<const First&, std::size_t, std::size_t, int>,
                             bool>,

@@ -216,13 +216,6 @@ private:
     }
   }
 
-  /// Forces at the current positions, added to the reset ones (gravity); events are appended to
-  /// this step's lists and handed to the liquid policy. With `kick`, the step's second half too:
-  /// each thread evaluates its range's wall contacts as soon as its pairs are evaluated (timed
-  /// with them, so the balance gives it fewer pairs), and adds their forces and kicks the range
-  /// as soon as its pair forces are final, inside the pair kernel's parallel region (walls and
-  /// kick took two more regions after it, and the walls ran on one thread). The liquid policy,
-  /// which reads the events and changes only liquid, follows.
   /// The step's forces and kick after a rebuild.
   void rebuild_forces() {
     // Slots of events recorded before a rebuild would point at the wrong contacts.
@@ -231,8 +224,14 @@ private:
     compute_forces(true, params_.dt, true);
   }
 
-  /// With a `first` (see evaluate_pairs), false where it found the lists stale: nothing else
-  /// happened then.
+  /// Forces at the current positions, added to the reset ones (gravity); events are appended to
+  /// this step's lists and handed to the liquid policy. With `kick`, the step's second half too:
+  /// each thread evaluates its range's wall contacts as soon as its pairs are evaluated (timed
+  /// with them, so the balance gives it fewer pairs), and adds their forces and kicks the range
+  /// as soon as its pair forces are final, inside the pair kernel's parallel region (walls and
+  /// kick took two more regions after it, and the walls ran on one thread). The liquid policy,
+  /// which reads the events and changes only liquid, follows. With a `first` (see
+  /// evaluate_pairs), false where it found the lists stale: nothing else happened then.
   template <class First = detail::NoFirst>
   bool compute_forces(bool rebuild, T dt, bool kick = false, const First& first = First{}) {
     if (rebuild)
@@ -246,11 +245,11 @@ private:
         model_, particles_, neighbors_, domain_, dt, pair_events_, pair_buffers_, params_.threads,
         first,
         [&](std::size_t begin, std::size_t end, int t) {
-          walls_.evaluate_range(wall_model_, particles_, dt, wall_sinks_[std::size_t(t)], begin,
+          walls_.evaluate_parts(wall_model_, particles_, dt, wall_sinks_[std::size_t(t)], begin,
                                 end);
         },
         [&](std::size_t begin, std::size_t end, int, const auto& settled) {
-          walls_.apply_range(particles_, begin, end);
+          walls_.apply_parts(particles_, begin, end);
           if (kick) {
             settled(); // other threads may still read these velocities
             VelocityVerlet<T>::second_half(particles_, params_.dt, begin, end, Model::rotation);

@@ -144,18 +144,18 @@ public:
   /// Event slots number the contacts of all wall types one after another.
   template <class Sink> void evaluate(const Model& model, Particles<T>& p, T dt, Sink& sink) {
     prepare_ranges();
-    evaluate_range(model, p, dt, sink, 0, p.size());
-    apply_range(p, 0, p.size());
+    evaluate_parts(model, p, dt, sink, 0, p.size());
+    apply_parts(p, 0, p.size());
     sum_loads();
   }
 
   /// evaluate() in pieces, for a parallel region: prepare_ranges() on one thread; then, for
-  /// disjoint ranges of particles that together cover them all, evaluate_range and later
-  /// apply_range on each, at once on several threads (each with a sink of its own; each range's
+  /// disjoint ranges of particles that together cover them all, evaluate_parts and later
+  /// apply_parts on each, at once on several threads (each with a sink of its own; each range's
   /// events come in slot order); then sum_loads() on one thread, with no rebuild in between.
-  /// evaluate_range reads positions, velocities and spins and writes only the contacts' history
+  /// evaluate_parts reads positions, velocities and spins and writes only the contacts' history
   /// and their parts (force, torque): it may run while the pair forces are still being summed.
-  /// apply_range adds the parts to the particles' forces and torques. Forces, torques and loads
+  /// apply_parts adds the parts to the particles' forces and torques. Forces, torques and loads
   /// are bitwise evaluate()'s: each particle's wall forces are added in list order (its contacts
   /// are only in its range's calls), and each wall's load is summed in list order by sum_loads.
   /// (A range left out would leave its contacts' parts from an earlier call in the loads.)
@@ -165,7 +165,7 @@ public:
   }
   /// The contacts of particles [begin, end) (after prepare_ranges).
   template <class Sink>
-  void evaluate_range(const Model& model, const Particles<T>& p, T dt, Sink& sink,
+  void evaluate_parts(const Model& model, const Particles<T>& p, T dt, Sink& sink,
                       std::size_t begin, std::size_t end) {
     Index offset = 0;
     for_each_type([&](auto& walls, auto& list, auto K) {
@@ -175,9 +175,9 @@ public:
       offset += Index(list.size());
     });
   }
-  /// Adds the parts of the contacts of particles [begin, end) (after their evaluate_range) to
+  /// Adds the parts of the contacts of particles [begin, end) (after their evaluate_parts) to
   /// the particles' forces and torques, in list order.
-  void apply_range(Particles<T>& p, std::size_t begin, std::size_t end) const {
+  void apply_parts(Particles<T>& p, std::size_t begin, std::size_t end) const {
     for (std::size_t k = 0; k < types; ++k)
       for (std::size_t c = 0; c < lists_[k].size(); ++c) {
         const Index a = lists_[k].particle[c];
@@ -268,8 +268,6 @@ private:
     return s;
   }
 
-  /// What one contact exerts on its wall (force and torque about the origin, with the
-  /// particle's sign), if anything.
   /// A contact's force on its particle, its torque about the origin (for the load) and its
   /// torque about the particle's centre.
   struct Part {
