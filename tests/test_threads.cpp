@@ -51,8 +51,16 @@ Snapshot run(int threads, int sort_every = 0) {
   sim.invalidate();
   cell.set_rotation(cell.omega);
   Snapshot s;
-  while (sim.time() < 0.12) {
+  auto push_loads = [&] { // summed when asked for (Walls::prepare_ranges): here now and then
+    for (const auto& l : sim.walls().loads<CylinderWall<>>())
+      push(s.values, l.torque);
+    for (const auto& l : sim.walls().loads<AnnulusWall<>>())
+      push(s.values, l.force);
+  };
+  for (int k = 0; sim.time() < 0.12; ++k) {
     cell.step();
+    if (k % 7 == 0)
+      push_loads();
     s.events += sim.pair_events().size() + sim.wall_events().size();
     for (const auto* events : {&sim.pair_events(), &sim.wall_events()})
       for (const auto& e : *events) { // each step's events, in their order
@@ -61,6 +69,7 @@ Snapshot run(int threads, int sort_every = 0) {
         s.values.push_back(e.volume);
       }
   }
+  push_loads();
   const auto& p = sim.particles();
   std::vector<std::size_t> by_id(p.size());
   for (std::size_t k = 0; k < p.size(); ++k)

@@ -188,6 +188,7 @@ TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
   whole.rebuild(p, order, 0.6e-3);
   ranged.rebuild(q, order, 0.6e-3);
   REQUIRE(whole.contact_count() > 60);
+  const std::size_t contacts_before = whole.contact_count();
   for (int call = 0; call < 4; ++call) {
     p.reset_forces(Vec3<double>(0, 0, -9.81));
     q.reset_forces(Vec3<double>(0, 0, -9.81));
@@ -200,7 +201,8 @@ TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
     CHECK(std::memcmp(reset.data(), q.f.data(), q.size() * sizeof(q.f[0])) == 0); // parts only
     for (auto [b, e] : {std::pair<std::size_t, std::size_t>{0, 17}, {41, 60}, {17, 41}})
       ranged.apply_parts(q, b, e);
-    ranged.sum_loads();
+    if (call % 2 == 0)
+      ranged.sum_loads(); // otherwise loads() sums them
     CHECK(std::memcmp(p.f.data(), q.f.data(), p.size() * sizeof(p.f[0])) == 0);
     CHECK(std::memcmp(p.torque.data(), q.torque.data(), p.size() * sizeof(p.f[0])) == 0);
     for (int type = 0; type < 2; ++type) {
@@ -221,6 +223,25 @@ TEST_CASE("walls evaluated range by range give evaluate()'s bits", "[walls]") {
       for (std::size_t k = 0; k < s->size(); ++k)
         if (k % 5 == std::size_t(call))
           s->x[k].z() += (k % 2 == 0 ? 1.0 : -1.0) * (call % 2 == 0 ? 0.3e-3 : -0.3e-3);
+  }
+  // Loads asked for only after a rebuild (with a smaller skin: other lists) are still those of
+  // the last evaluation: the rebuild sums the pieces' parts while they match the lists.
+  NoEvents none;
+  whole.evaluate(model, p, 1e-5, none);
+  ranged.prepare_ranges();
+  for (auto [b, e] : {std::pair<std::size_t, std::size_t>{0, 30}, {30, 60}})
+    ranged.evaluate_parts(model, q, 1e-5, none, b, e);
+  ranged.apply_parts(q, 0, q.size());
+  whole.rebuild(p, order, 0.1e-3);
+  ranged.rebuild(q, order, 0.1e-3);
+  REQUIRE(ranged.contact_count() < contacts_before);
+  for (int type = 0; type < 2; ++type) {
+    const auto& a = type == 0 ? whole.loads<PlaneWall<>>() : whole.loads<CylinderWall<>>();
+    const auto& b = type == 0 ? ranged.loads<PlaneWall<>>() : ranged.loads<CylinderWall<>>();
+    for (std::size_t w = 0; w < a.size(); ++w) {
+      CHECK(std::memcmp(a[w].force.data(), b[w].force.data(), 3 * sizeof(double)) == 0);
+      CHECK(std::memcmp(a[w].torque.data(), b[w].torque.data(), 3 * sizeof(double)) == 0);
+    }
   }
 }
 

@@ -257,7 +257,7 @@ private:
         });
     if (!evaluated)
       return false;
-    walls_.sum_loads();
+    // The walls' loads are summed when asked for (Walls::prepare_ranges explains why).
     wall_events_.merge(wall_sinks_);
     if (pair_events_.size() > pair_seen || wall_events_.size() > wall_seen) {
 #ifndef NDEBUG

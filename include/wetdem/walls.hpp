@@ -79,8 +79,12 @@ public:
   }
   template <class W> list_type& contacts() { return lists_[type_index<W>]; }
   template <class W> const list_type& contacts() const { return lists_[type_index<W>]; }
-  /// Loads of the walls of type W during the last evaluation.
-  template <class W> const std::vector<WallLoad<T>>& loads() const { return loads_[type_index<W>]; }
+  /// Loads of the walls of type W during the last evaluation. After an evaluation in pieces
+  /// (prepare_ranges) the first call sums them (sum_loads): not from several threads at once.
+  template <class W> const std::vector<WallLoad<T>>& loads() const {
+    settle_loads();
+    return loads_[type_index<W>];
+  }
   std::size_t contact_count() const {
     std::size_t n = 0;
     for (const auto& l : lists_)
@@ -105,6 +109,7 @@ public:
   /// Calls fn(walls, contact list, loads) for each wall type in order (for checkpoints and
   /// output): the vector of walls of that type, their contacts and their last loads.
   template <class F> void each_type(F&& fn) {
+    settle_loads();
     for_each_type(
         [&](auto& walls, auto& list, auto K) { fn(walls, list, loads_[decltype(K)::value]); });
   }
@@ -135,6 +140,7 @@ public:
   /// (after a rotating domain turned particles, see NeighborList::turned()).
   template <class Turn>
   void rebuild(const Particles<T>& p, const std::vector<Index>& order, T skin, Turn&& turn) {
+    settle_loads(); // the parts belong to the lists about to be replaced
     for_each_type(
         [&](auto& walls, auto& list, auto) { rebuild_type(p, order, skin, walls, list, turn); });
     travel_ = T(0);
@@ -152,7 +158,11 @@ public:
   /// evaluate() in pieces, for a parallel region: prepare_ranges() on one thread; then, for
   /// disjoint ranges of particles that together cover them all, evaluate_parts and later
   /// apply_parts on each, at once on several threads (each with a sink of its own; each range's
-  /// events come in slot order); then sum_loads() on one thread, with no rebuild in between.
+  /// events come in slot order). The loads are summed from the parts when first asked for
+  /// (loads(), each_type(), or sum_loads() on one thread), and before a rebuild replaces the
+  /// lists: a thread that sums them every step reads every other thread's parts, whose lines
+  /// that thread must then fetch back before it writes them in the next step (the split-bottom
+  /// demo's second thread took 23 us instead of 12 for its wall contacts).
   /// evaluate_parts reads positions, velocities and spins and writes only the contacts' history
   /// and their parts (force, torque): it may run while the pair forces are still being summed.
   /// apply_parts adds the parts to the particles' forces and torques. Forces, torques and loads
@@ -162,6 +172,7 @@ public:
   void prepare_ranges() {
     for (std::size_t k = 0; k < types; ++k)
       parts_[k].resize(lists_[k].size());
+    loads_pending_ = true;
   }
   /// The contacts of particles [begin, end) (after prepare_ranges).
   template <class Sink>
@@ -189,7 +200,8 @@ public:
       }
   }
   /// Each wall's load from its contacts' parts, in list order (after every range).
-  void sum_loads() {
+  void sum_loads() const {
+    loads_pending_ = false;
     for (std::size_t k = 0; k < types; ++k) {
       for (auto& l : loads_[k])
         l = WallLoad<T>{};
@@ -214,6 +226,10 @@ public:
   }
 
 private:
+  void settle_loads() const {
+    if (loads_pending_)
+      sum_loads();
+  }
   template <class F, std::size_t... K> void for_each_impl(F&& fn, std::index_sequence<K...>) {
     (fn(std::get<K>(walls_), lists_[K], std::integral_constant<std::size_t, K>{}), ...);
   }
@@ -352,8 +368,10 @@ private:
 
   std::tuple<std::vector<WallTypes>...> walls_;
   std::array<list_type, types> lists_;
-  std::array<std::vector<WallLoad<T>>, types> loads_;
+  /// Summed from parts_ when asked for (settle_loads), hence mutable.
+  mutable std::array<std::vector<WallLoad<T>>, types> loads_;
   std::array<std::vector<Part>, types> parts_; ///< per contact, for sum_loads
+  mutable bool loads_pending_ = false;         ///< parts_ hold an evaluation loads_ do not yet
   T travel_ = T(0);
   std::vector<std::size_t> head_, next_;
   std::vector<char> matched_;
