@@ -102,15 +102,18 @@ std::size_t check_against_brute_force(Particles<>& p, const Box<>& dom, double s
   CHECK(bad_images == 0);
   CHECK(bad_orientation == 0);
   CHECK(expected.size() > 0);
-  // A threaded cell search gives the same list, in the same order.
-  for (int threads : {2, 3}) {
+  // A threaded cell search gives the same list, in the same order, and so does the search
+  // without its eight-slot form (where the processor has one).
+  for (int threads : {2, 3, 1}) {
     Particles<> q = p;
-    NeighborList<Model> threaded(skin);
-    threaded.rebuild(q, dom, threads);
-    INFO("threads " << threads);
-    CHECK(threaded.pairs().i == list.i);
-    CHECK(threaded.pairs().j == list.j);
-    CHECK(threaded.pairs().image == list.image);
+    NeighborList<Model> other(skin);
+    detail::wide_lanes_enabled() = threads != 1;
+    other.rebuild(q, dom, threads);
+    detail::wide_lanes_enabled() = true;
+    INFO("threads " << threads << (threads == 1 ? ", two slots per test" : ""));
+    CHECK(other.pairs().i == list.i);
+    CHECK(other.pairs().j == list.j);
+    CHECK(other.pairs().image == list.image);
   }
   return through_image;
 }
@@ -210,6 +213,38 @@ TEST_CASE("neighbour search finds exactly the brute-force pairs", "[neighbor]") 
       CHECK(thrown);
     }
   }
+}
+
+TEST_CASE("a wedge's search lists the same pairs with and without its eight-slot form",
+          "[neighbor]") {
+  // A cloud in a 30 deg wedge, many of its pairs across the seam (real spheres and rotated
+  // images binned together): both forms of the distance test give the same list in the same
+  // order (on a processor without AVX-512 both runs take the two-slot form).
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double angle = pi<double> / 6, rmin = 0.5e-3;
+  Particles<> p;
+  for (int k = 0; k < 1500; ++k) {
+    const double rad = 20e-3 + 20e-3 * u(rng), phi = angle * u(rng);
+    p.add(V3(rad * std::cos(phi), rad * std::sin(phi), 10e-3 * u(rng)), rmin * (1.0 + u(rng)),
+          2000.0);
+  }
+  std::vector<NeighborList<Dry, Wedge<>>> lists(2, NeighborList<Dry, Wedge<>>(0.2e-3));
+  for (int wide = 0; wide < 2; ++wide) {
+    Particles<> q = p;
+    detail::wide_lanes_enabled() = wide == 1;
+    lists[std::size_t(wide)].rebuild(q, Wedge<>(angle));
+  }
+  detail::wide_lanes_enabled() = true;
+  const auto &a = lists[0].pairs(), &b = lists[1].pairs();
+  std::size_t seam = 0;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    seam += a.image[k] != Wedge<>::identity;
+  CHECK(a.size() > 3000);
+  CHECK(seam > 50);
+  CHECK(a.i == b.i);
+  CHECK(a.j == b.j);
+  CHECK(a.image == b.image);
 }
 
 TEST_CASE("within each run of 64 slots the touching pairs come first", "[neighbor]") {

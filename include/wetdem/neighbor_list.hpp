@@ -21,6 +21,7 @@
 #include "config.hpp"
 #include "detail/cell_grid.hpp"
 #include "detail/parallel.hpp"
+#include "detail/simd.hpp"
 #include "detail/state_store.hpp"
 #include "detail/validate.hpp"
 #include "particles.hpp"
@@ -685,6 +686,13 @@ private:
   /// about once in eight and would mispredict).
   template <class Hit>
   void for_near(std::size_t c, const SlotRun& run, const Vec3<T>& shift, Hit&& hit) const {
+#if WETDEM_HAS_LANES512
+    if constexpr (std::is_same_v<T, double>)
+      if (detail::cpu_has_avx512() && detail::wide_lanes_enabled()) {
+        for_near8(c, run, shift, hit);
+        return;
+      }
+#endif
     constexpr std::size_t batch = 32;
     const T* const sx = slot_x_.data();
     const T* const sy = slot_y_.data();
@@ -712,6 +720,55 @@ private:
       }
     }
   }
+
+#if WETDEM_HAS_LANES512
+  /// for_near with eight slots per test in AVX-512 registers: the same operations on each lane
+  /// (no FMA), so the same hits in the same order. The compiler's own loop takes two slots at a
+  /// time (SSE2, the library's baseline). Hits are compressed into a list per sixteen slots
+  /// without a branch, and handed on per batch: a call inside the loop would make the compiler
+  /// keep the broadcast coordinates in memory (calls clobber every vector register).
+  template <class Hit>
+  WETDEM_AVX512 void for_near8(std::size_t c, const SlotRun& run, const Vec3<T>& shift,
+                               Hit& hit) const {
+    constexpr std::size_t batch = 32;
+    const double *const sx = slot_x_.data(), *const sy = slot_y_.data();
+    const double *const sz = slot_z_.data(), *const sr = slot_r_.data();
+    const __m512d hx = _mm512_set1_pd(shift[0]), hy = _mm512_set1_pd(shift[1]);
+    const __m512d hz = _mm512_set1_pd(shift[2]);
+    const __m512d reach = _mm512_set1_pd(reach_), skin = _mm512_set1_pd(skin_);
+    const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    for (std::size_t u = grid_.begin(c); u < grid_.end(c); ++u) {
+      const __m512d xu = _mm512_set1_pd(sx[u]), yu = _mm512_set1_pd(sy[u]);
+      const __m512d zu = _mm512_set1_pd(sz[u]), ru = _mm512_set1_pd(sr[u]);
+      // Slots q .. q + 7 (fewer at the run's end: nothing past it is read) within reach of u.
+      auto near8 = [&](std::size_t q) {
+        const std::size_t m = std::min<std::size_t>(8, run.end - q);
+        const __mmask8 live = __mmask8((1u << m) - 1u);
+        auto at = [&](const double* a) { return _mm512_maskz_loadu_pd(live, a + q); };
+        const __m512d dx = _mm512_sub_pd(_mm512_add_pd(at(sx), hx), xu);
+        const __m512d dy = _mm512_sub_pd(_mm512_add_pd(at(sy), hy), yu);
+        const __m512d dz = _mm512_sub_pd(_mm512_add_pd(at(sz), hz), zu);
+        const __m512d within = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(ru, at(sr)), reach), skin);
+        const __m512d d2 = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+        const __m512d gap = _mm512_sub_pd(d2, _mm512_mul_pd(within, within));
+        return unsigned(_mm512_mask_cmp_pd_mask(live, gap, _mm512_setzero_pd(), _CMP_LT_OQ));
+      };
+      for (std::size_t q = run.own ? u + 1 : run.begin; q < run.end; q += batch) {
+        std::uint32_t found[batch + 16];
+        std::size_t hits = 0;
+        for (std::size_t k = q; k < std::min(run.end, q + batch); k += 16) {
+          const unsigned near = near8(k) | (k + 8 < run.end ? near8(k + 8) << 8 : 0u);
+          const __m512i slots = _mm512_add_epi32(lane, _mm512_set1_epi32(int(k)));
+          _mm512_storeu_si512(found + hits, _mm512_maskz_compress_epi32(__mmask16(near), slots));
+          hits += std::size_t(__builtin_popcount(near));
+        }
+        for (std::size_t h = 0; h < hits; ++h)
+          hit(u, std::size_t(found[h]));
+      }
+    }
+  }
+#endif
 
   /// Translating domains: an image is the partner moved by image_position(code, 0).
   void pair_cells(const Domain& dom, std::size_t c, const SlotRun& run,

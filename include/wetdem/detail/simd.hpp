@@ -144,8 +144,9 @@ WETDEM_AVX512 WETDEM_INLINE Lane8 normal_force8(const Law& law, Lane8 overlap, L
 }
 #endif
 
-/// Whether the pair kernel may take its eight-pair form where the processor runs AVX-512 (on by
-/// default; tests turn it off to compare it with the four-pair form).
+/// Whether the pair kernel may take its eight-pair form, and the neighbour search its eight-slot
+/// distance test, where the processor runs AVX-512 (on by default; tests turn it off to compare
+/// them with the four-pair kernel and the compiler's two-slot loop).
 inline std::atomic<bool>& wide_lanes_enabled() {
   static std::atomic<bool> on{true};
   return on;
