@@ -15,6 +15,7 @@
 /// moves partners by image_position(code, 0).
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -42,6 +43,8 @@ public:
     seam_ = angle < T(2) * pi<T> * (T(1) - T(1e-12));
     for (int s = -1; s <= 1; ++s)
       rot_[s + 1] = rotation_z(T(s) * angle);
+    cos_ = std::cos(angle);
+    sin_ = std::sin(angle);
   }
 
   T angle() const { return angle_; }
@@ -90,6 +93,8 @@ public:
     if (!seam_)
       return;
     for (std::size_t k = 0; k < p.size(); ++k) {
+      if (clearly_inside(p.x[k]))
+        continue;
       const T a = azimuth(p.x[k]);
       if (a < angle_)
         continue;
@@ -107,12 +112,22 @@ public:
   bool near_first_face(const Vec3<T>& x, T d) const { return x[1] < d && x[0] > -d; }
   /// Whether x lies within `d` of the face at theta = angle.
   bool near_second_face(const Vec3<T>& x, T d) const {
-    const T c = std::cos(angle_), s = std::sin(angle_);
-    return x[0] * s - x[1] * c < d && x[0] * c + x[1] * s > -d;
+    return x[0] * sin_ - x[1] * cos_ < d && x[0] * cos_ + x[1] * sin_ > -d;
   }
 
 private:
+  /// Whether x is inside by more than rounding could blur: its distances from both faces exceed
+  /// 64 epsilon of |x| + |y| (for openings up to pi), so that the azimuth (whose atan2 was most
+  /// of the wrap's time) would certainly fall in [0, angle) too.
+  bool clearly_inside(const Vec3<T>& x) const {
+    if (!(angle_ <= pi<T>))
+      return false;
+    const T margin = T(64) * std::numeric_limits<T>::epsilon() * (std::abs(x[0]) + std::abs(x[1]));
+    return x[1] > margin && x[0] * sin_ - x[1] * cos_ > margin;
+  }
+
   T angle_;
+  T cos_, sin_; ///< of angle_
   bool seam_ = true;
   Mat3 rot_[3];
 };
