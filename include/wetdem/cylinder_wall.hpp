@@ -7,6 +7,7 @@
 /// the geometry stays fixed. See plane_wall.hpp for the wall duck-type.
 
 #include <cmath>
+#include <cstdint>
 
 #include "config.hpp"
 #include "detail/validate.hpp"
@@ -61,6 +62,9 @@ public:
 private:
   T radius_, omega_, axis_x_, axis_y_;
   Side side_;
+  /// The bytes up to the next member, set: checkpoints store walls as bytes, and left
+  /// uninitialised they made two saves of the same state differ.
+  std::uint8_t padding_[sizeof(T) - sizeof(Side)] = {};
   T angle_ = T(0);
 };
 
