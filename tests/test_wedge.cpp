@@ -196,3 +196,39 @@ TEST_CASE("a wedge too narrow for the interaction range is rejected clearly", "[
   p.x[0] = Vec3<double>(0.06 * std::cos(0.08), 0.06 * std::sin(0.08), 0);
   CHECK_NOTHROW(list.rebuild(p, wedge));
 }
+
+TEST_CASE("a wedge wraps exactly the particles whose azimuth lies outside it", "[wedge]") {
+  // Points all around the axis, a third of them within 1e-15 to 1e-9 rad of a face on either
+  // side: each turns as the azimuth rule says (inside [0, angle): none; beyond: back through the
+  // nearer face), worked out here from atan2, whatever shortcut the wrap takes.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (const double angle : {pi<double> / 6, 2.0, pi<double>, 4.0}) {
+    const Wedge<> wedge(angle);
+    Particles<> p;
+    for (int k = 0; k < 3000; ++k) {
+      double phi = 2 * pi<double> * u(rng);
+      if (k % 3 == 0) // near a face: 0 or angle, just inside or just outside
+        phi =
+            (k % 2 == 0 ? 0.0 : angle) + (u(rng) < 0.5 ? -1 : 1) * std::pow(10.0, -15 + 6 * u(rng));
+      const double rad = 1e-3 + 0.1 * u(rng);
+      p.add(Vec3<double>(rad * std::cos(phi), rad * std::sin(phi), 0.0), r, 2000);
+    }
+    std::vector<int> expected(p.size());
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      double a = std::atan2(p.x[k][1], p.x[k][0]);
+      a = a < 0 ? a + 2 * pi<double> : a;
+      expected[k] = a < angle ? 0 : (a < angle + (2 * pi<double> - angle) / 2 ? -1 : 1);
+    }
+    std::vector<std::int8_t> turned;
+    wedge.wrap(p, turned);
+    INFO("angle " << angle);
+    std::size_t wrong = 0, turns = 0;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      wrong += turned[k] != expected[k];
+      turns += turned[k] != 0;
+    }
+    CHECK(wrong == 0);
+    CHECK(turns > 300);
+  }
+}
