@@ -88,6 +88,9 @@ template <class State> struct PairList {
 struct PairIncidence {
   std::vector<std::uint32_t> start, entry;
 
+  /// The particle count it was built for.
+  std::size_t particles() const { return start.empty() ? 0 : start.size() - 1; }
+
   template <class State> void build(const PairList<State>& list, std::size_t particles) {
     bounds_.clear();
     start.assign(particles + 1, 0);
@@ -120,7 +123,7 @@ struct PairIncidence {
                       "threads + 1 entries, rising from 0 to the list's size");
     bounds_ = std::move(bounds);
     split_id_ = next_split_id();
-    const std::size_t np = start.size() - 1, nt = bounds_.size() - 1;
+    const std::size_t np = particles(), nt = bounds_.size() - 1;
     straddle_.assign(np, 0);
     skip_.assign(2 * nt * np, 0);
     ghosts_.assign(nt, {});
@@ -176,7 +179,7 @@ struct PairIncidence {
   /// another thread) or, with ghosts = true, in its ghosts (1: every particle but its own
   /// straddling ones).
   const std::uint8_t* skip(int t, bool ghosts) const {
-    return skip_.data() + (2 * std::size_t(t) + std::size_t(ghosts)) * (start.size() - 1);
+    return skip_.data() + (2 * std::size_t(t) + std::size_t(ghosts)) * particles();
   }
 
 private:

@@ -352,9 +352,9 @@ template <class First, class Beside, class Then> struct RangeHooks {
 /// pair_region's part after the packing, on the calling thread's shares.
 template <class State, class T, class Sink, class Run, class Finish, class Hooks>
 void evaluate_shares(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
-                     int nt, std::size_t np, const Run& run, const Finish& finish,
-                     const Hooks& hooks, GhostCopies<State>& ghost_copy, const RegionFlags& flags,
-                     bool chained) {
+                     int nt, const Run& run, const Finish& finish, const Hooks& hooks,
+                     GhostCopies<State>& ghost_copy, const RegionFlags& flags, bool chained) {
+  const std::size_t np = inc.particles();
   each_share(nt, [&](int t) {
     // Share 0 has no ghosts.
     if (chained && t > 0)
@@ -416,9 +416,10 @@ void evaluate_shares(PairList<State>& list, const PairIncidence& inc, PairForceB
 template <class State, class T, class Sink, class Prepare, class PackHalo, class Run, class Finish,
           class Hooks>
 bool pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffers<T, Sink>& b,
-                 int nt, std::size_t np, const Prepare& prepare, const PackHalo& pack_halo,
-                 const Run& run, const Finish& finish, const Hooks& hooks) {
+                 int nt, const Prepare& prepare, const PackHalo& pack_halo, const Run& run,
+                 const Finish& finish, const Hooks& hooks) {
   constexpr bool has_first = Hooks::has_first;
+  const std::size_t np = inc.particles();
   GhostCopies<State>& ghost_copy = ghost_copies<State>(nt);
   RegionFlags& flags = region_flags();
   flags.open(nt);
@@ -450,7 +451,7 @@ bool pair_region(PairList<State>& list, const PairIncidence& inc, PairForceBuffe
 #pragma omp barrier
       }
 #endif
-      evaluate_shares(list, inc, b, nt, np, run, finish, hooks, ghost_copy, flags, chained);
+      evaluate_shares(list, inc, b, nt, run, finish, hooks, ghost_copy, flags, chained);
     }
   }
   return held;
@@ -496,7 +497,7 @@ inline void extend_runs(std::vector<Share>& runs, std::vector<int>& keys, std::s
 template <class State>
 void derive_share(LaneShare& sh, const PairList<State>& list, const PairIncidence& inc, int t,
                   Share mine, std::vector<std::uint8_t>& mark) {
-  const std::size_t np = inc.start.size() - 1;
+  const std::size_t np = inc.particles();
   const std::vector<std::size_t>& bounds = inc.bounds();
   mark.assign(np, 0);
   auto touch = [&](std::size_t k) { mark[list.i[k]] = mark[list.j[k]] = 1; };
@@ -544,7 +545,7 @@ bool evaluate_pairs_lanes(const Model& model, Particles<double>& p,
   std::vector<LaneShare>& shares = lane_shares(nt);
   const std::size_t np = p.size();
   return pair_region(
-      list, inc, b, nt, np,
+      list, inc, b, nt,
       [&](int t) {
         LaneShare& sh = shares[std::size_t(t)];
         const Share mine = share(np, t, nt);
@@ -622,7 +623,7 @@ bool evaluate_pairs_hooked(const Model& model, Particles<T>& p,
 #endif
   if (!done)
     evaluated = pair_region(
-        list, inc, b, nt, p.size(), [](int) {}, [](int) {},
+        list, inc, b, nt, [](int) {}, [](int) {},
         [&](int, auto& pairs, std::size_t begin, std::size_t end, auto& events,
             const std::uint8_t* skip) {
           pair_range<true>(model, p, pairs, dom, begin, end, dt, events, skip);

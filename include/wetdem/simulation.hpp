@@ -132,18 +132,17 @@ public:
       travel(begin, end);
       particles_.reset_forces(params_.gravity, begin, end, Model::rotation);
     };
-    if (travel.rebuild()) {
+    bool held = false; // whether the lists hold after the drift (then the forces are done)
+    if (travel.rebuild())
       VelocityVerlet<T>::first_half(particles_, params_.dt, params_.threads, Model::rotation,
                                     reset);
+    else
+      held = compute_forces(false, params_.dt, true, [&](std::size_t begin, std::size_t end, int) {
+        VelocityVerlet<T>::first_half(particles_, params_.dt, begin, end, Model::rotation, reset);
+        return !travel.rebuild();
+      });
+    if (!held)
       rebuild_forces();
-    } else if (!compute_forces(false, params_.dt, true,
-                               [&](std::size_t begin, std::size_t end, int) {
-                                 VelocityVerlet<T>::first_half(particles_, params_.dt, begin, end,
-                                                               Model::rotation, reset);
-                                 return !travel.rebuild();
-                               })) {
-      rebuild_forces();
-    }
     time_ += params_.dt;
     ++steps_;
   }
