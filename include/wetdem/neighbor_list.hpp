@@ -691,7 +691,7 @@ private:
   void for_near(std::size_t c, const SlotRun& run, const Vec3<T>& shift, Hit&& hit) const {
 #if WETDEM_HAS_LANES512
     if constexpr (std::is_same_v<T, double>)
-      if (detail::cpu_has_avx512() && detail::wide_lanes_enabled()) {
+      if (detail::wide_lanes_usable()) {
         for_near8(c, run, shift, hit);
         return;
       }

@@ -306,7 +306,7 @@ namespace wetdem::detail {
 template <class Model> bool uses_lanes8() {
 #if WETDEM_HAS_LANES512
   constexpr bool fits = Model::lanes_normal ? Model::lanes8_normal : Model::lanes8_tangential;
-  return fits && cpu_has_avx512() && wide_lanes_enabled();
+  return fits && wide_lanes_usable();
 #else
   return false;
 #endif

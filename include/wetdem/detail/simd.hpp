@@ -152,6 +152,13 @@ inline std::atomic<bool>& wide_lanes_enabled() {
   return on;
 }
 
+#if WETDEM_HAS_LANES512
+/// Whether an eight-lane form may run here and now: the processor runs AVX-512 and they are on.
+inline bool wide_lanes_usable() {
+  return cpu_has_avx512() && wide_lanes_enabled();
+}
+#endif
+
 /// Whether the pair kernel may take its four-pair form (where it fits and the processor runs
 /// AVX). On by default; tests turn it off to compare the two forms through whole simulations.
 /// Atomic, so that flipping it while another thread evaluates is no data race (that evaluation
