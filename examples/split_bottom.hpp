@@ -44,8 +44,10 @@ struct Config {
   // which bridges share a ruptured bridge's liquid ("wet" bridges or "all" bonded contacts) and
   // how a step's events are applied ("simultaneous" or "sequential", the authors' order)
   std::string rupture_share = "wet", rule_order = "simultaneous";
-  // Run control
-  double steps_per_collision = 50, skin = 0.2e-3;
+  // Run control. The skin (0.45 r_p; the library's default is 0.2 mm) changes no physics, only
+  // how often lists are rebuilt against how many pairs they hold: in this cell, whose bed pours
+  // and shears, 0.5 mm ran fastest on one thread and two (docs/performance.md, "The skin").
+  double steps_per_collision = 50, skin = 0.5e-3;
   double relax_ratio = 1e-3, max_pour_time = 2.0;
   double shear_strain = 2.0; // global shear gamma_g to reach
   double snapshot_interval = 0.05, series_interval = 0.005, checkpoint_interval = 0.25;
@@ -76,6 +78,7 @@ inline Config small_wedge() {
   c.angle_deg = 40;
   c.fill_height = 0.006;
   c.rotation = 1.0;
+  c.skin = 0.2e-3; // the library's default: more rebuilds for the tests that run this cell
   return c;
 }
 
