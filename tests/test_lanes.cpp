@@ -20,15 +20,16 @@ namespace {
 
 using Dry = ContactModel<LinearViscoelastic<>>;
 
-struct Packing {
-  Box<> box{Vec3<double>(0, 0, 0), Vec3<double>(0.02, 0.02, 0.02), true, true};
+template <class Domain> struct PackingIn {
+  Domain box;
   Particles<> p;
 };
+using Packing = PackingIn<Box<>>;
 
 /// Spheres of radius 0.6-1.2 mm on a jittered 1.9 mm lattice (many overlaps, many gaps), random
 /// velocities; the last sphere sits exactly on the first (coincident centres).
 Packing random_packing(unsigned seed) {
-  Packing s;
+  Packing s{Box<>(Vec3<double>(0, 0, 0), Vec3<double>(0.02, 0.02, 0.02), true, true), {}};
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> r(0.6e-3, 1.2e-3), jitter(-0.3e-3, 0.3e-3), v(-0.1, 0.1);
   const double h = 1.9e-3;
@@ -40,6 +41,25 @@ Packing random_packing(unsigned seed) {
                 Vec3<double>(v(rng), v(rng), v(rng)), Vec3<double>(v(rng), v(rng), v(rng)));
       }
   s.p.add(s.p.x[0], 0.9e-3, 2000.0, Motion::free, Vec3<double>(0.05, 0, 0), Vec3<double>::Zero());
+  return s;
+}
+
+/// The same kind of packing in a 30 degree wedge, 14-40 mm from the axis: a polar lattice whose
+/// spheres crowd both faces, so that many pairs meet across the seam (their partners, velocities
+/// and spins turned by the image rotation) and share blocks with pairs that do not.
+PackingIn<Wedge<>> wedge_packing(unsigned seed) {
+  PackingIn<Wedge<>> s{Wedge<>(pi<double> / 6), {}};
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> r(0.6e-3, 1.2e-3), jitter(-0.3e-3, 0.3e-3), v(-0.1, 0.1);
+  const double h = 1.9e-3;
+  for (double rho = 14e-3; rho < 40e-3; rho += h)
+    for (double phi = 0.5 * h / rho; phi < pi<double> / 6; phi += h / rho)
+      for (int c = 0; c < 6; ++c) {
+        const double a = phi + jitter(rng) / rho, q = rho + jitter(rng);
+        const Vec3<double> x(q * std::cos(a), q * std::sin(a), 1e-3 + c * h + jitter(rng));
+        s.p.add(x, r(rng), 2000.0, Motion::free, Vec3<double>(v(rng), v(rng), v(rng)),
+                Vec3<double>(v(rng), v(rng), v(rng)));
+      }
   return s;
 }
 
@@ -129,9 +149,9 @@ template <class Model> Model table_model(double mu, double taper) {
 /// the Coulomb cap), and for a wet model bridges on half the listed pairs, with volumes from 0.1
 /// to 20 nl so that some gaps lie beyond S_c (they rupture) and some touching pairs have none
 /// (they form one).
-template <class Model>
-void seed_history(const Model& model, const Packing& s, PairList<typename Model::state_type>& list,
-                  unsigned seed) {
+template <class Model, class Domain>
+void seed_history(const Model& model, const PackingIn<Domain>& s,
+                  PairList<typename Model::state_type>& list, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0), xi(-2e-5, 2e-5);
   for (std::size_t k = 0; k < list.size(); ++k) {
@@ -155,8 +175,8 @@ template <class Model> struct Outcome {
   std::vector<ContactEvent<double>> events;
 };
 
-template <class Model>
-Outcome<Model> outcome(const Packing& s, const PairList<typename Model::state_type>& list,
+template <class Model, class Domain>
+Outcome<Model> outcome(const PackingIn<Domain>& s, const PairList<typename Model::state_type>& list,
                        const EventsOf<Model>& ev) {
   Outcome<Model> o{s.p.f, s.p.torque, {}, {}};
   const auto* bytes = reinterpret_cast<const unsigned char*>(&list.state[0]);
@@ -175,14 +195,15 @@ template <class Model> bool same(const Outcome<Model>& a, const Outcome<Model>& 
 }
 
 /// One step of forces from the same seeded history through the one-pair kernel, the dispatching
-/// kernel and the threaded one; returns the one-pair outcome for further checks.
-template <class Model> Outcome<Model> check_tangential(const Model& model, unsigned seed) {
-  const Packing start = random_packing(seed);
-  NeighborList<Model, Box<>> nl(4e-4, model.reach());
-  Packing s = start;
+/// kernel and the threaded one, on packing `start`; returns the one-pair outcome for further
+/// checks.
+template <class Model, class Domain>
+Outcome<Model> check_tangential(const Model& model, const PackingIn<Domain>& start, unsigned seed) {
+  NeighborList<Model, Domain> nl(4e-4, model.reach());
+  PackingIn<Domain> s = start;
   nl.rebuild(s.p, s.box);
   seed_history(model, s, nl.pairs(), seed);
-  const NeighborList<Model, Box<>> seeded = nl;
+  const NeighborList<Model, Domain> seeded = nl;
   const Vec3<double> g(0, 0, -9.81);
 
   EventsOf<Model> ev;
@@ -211,6 +232,9 @@ template <class Model> Outcome<Model> check_tangential(const Model& model, unsig
   }
   detail::wide_lanes_enabled() = true;
   return one_pair;
+}
+template <class Model> Outcome<Model> check_tangential(const Model& model, unsigned seed) {
+  return check_tangential(model, random_packing(seed), seed);
 }
 
 } // namespace
@@ -267,6 +291,33 @@ TEST_CASE("with friction and bridges the four-pair kernel gives bitwise the one-
   }
   CHECK(formed > 10);
   CHECK(ruptured > 10);
+}
+
+TEST_CASE("across a wedge's seam the eight-pair kernel gives bitwise the one-pair results",
+          "[lanes]") {
+  std::size_t seam = 0, mixed = 0, events = 0;
+  for (unsigned seed : {7u, 8u}) {
+    const PackingIn<Wedge<>> start = wedge_packing(seed);
+    NeighborList<Wet, Wedge<>> nl(4e-4);
+    PackingIn<Wedge<>> s = start;
+    nl.rebuild(s.p, s.box);
+    const auto& list = nl.pairs();
+    for (std::size_t k = 0; k + 8 <= list.size(); k += 8) { // blocks with seam pairs, and mixed
+      std::size_t across = 0;
+      for (std::size_t l = k; l < k + 8; ++l)
+        across += list.image[l] != Wedge<>::identity;
+      seam += across;
+      mixed += across > 0 && across < 8;
+    }
+    for (double mu : {0.01, 0.5}) {
+      check_tangential(table_model<Frictional>(mu, 0.0), start, seed);
+      events += check_tangential(table_model<Wet>(mu, 0.0), start, seed).events.size();
+    }
+  }
+  INFO("seam pairs " << seam << ", blocks mixing seam and plain pairs " << mixed);
+  CHECK(seam > 150);
+  CHECK(mixed > 2);
+  CHECK(events > 10);
 }
 
 namespace {

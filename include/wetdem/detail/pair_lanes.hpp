@@ -41,9 +41,10 @@ template <class Model, class T, class Domain> struct lane_kernel_fits : std::fal
 #if WETDEM_HAS_LANES
 template <class Model>
 struct lane_kernel_fits<Model, double, Box<double>> : model_has_lanes<Model> {};
-/// In a wedge only pairs seen directly (not through the seam) take the lanes; a block with a
-/// pair across the seam runs on the one-pair path, so only models with that path in their
-/// four-pair kernel (the tangential one) qualify.
+/// In a wedge the four-pair kernel takes only pairs seen directly (not through the seam): a
+/// block with a pair across the seam runs on the one-pair path (the eight-pair kernel turns
+/// such blocks in lanes instead), so only models with that path in their four-pair kernel (the
+/// tangential one) qualify.
 template <class Model, class = void> struct model_has_tangential_lanes : std::false_type {};
 template <class Model>
 struct model_has_tangential_lanes<Model, std::enable_if_t<Model::lanes_tangential>>

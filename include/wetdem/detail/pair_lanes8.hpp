@@ -114,9 +114,10 @@ struct LanePairs8 {
   LaneVec8 d;
   Lane8 act, r_i, r_j;
 };
-WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const ShiftLanes8& sh,
-                                                        const LaneBlock8& b) {
-  Lane8 XI[4], XJ[4];
+/// Both particles' position records of a block's pairs as lanes: x, y, z, r of i in XI, of j in
+/// XJ.
+WETDEM_AVX512 WETDEM_INLINE void lane_positions8(const LaneData& s, const LaneBlock8& b,
+                                                 Lane8 XI[4], Lane8 XJ[4]) {
   for (std::size_t t = 0; t < 4; ++t) {
     const std::size_t lo = lo8[t], hi = hi8[t];
     XI[t] = join(_mm256_load_pd(s.xr[b.i[lo]].a), _mm256_load_pd(s.xr[b.i[hi]].a));
@@ -124,6 +125,11 @@ WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const
   }
   transpose8(XI);
   transpose8(XJ);
+}
+WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const ShiftLanes8& sh,
+                                                        const LaneBlock8& b) {
+  Lane8 XI[4], XJ[4];
+  lane_positions8(s, b, XI, XJ);
   const __m512i code = _mm512_maskz_cvtepu8_epi64(
       Mask8(0xFF), _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b.image)));
   Lane8 xj[3];
@@ -131,6 +137,52 @@ WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const
     xj[e] = XJ[e] + Lane8(_mm512_permutex2var_pd(sh.lo[e], code, sh.hi[e]));
   // act = r_i + r_j: the four-pair kernel's r_j + 0 (the shift's fourth element) is r_j exactly.
   return {{xj[0] - XI[0], xj[1] - XI[1], xj[2] - XI[2]}, XI[3] + XJ[3], XI[3], XJ[3]};
+}
+/// A rotating domain's image rotations as lane tables: entry e (row e / 3, column e % 3) of the
+/// rotation of image code c (0-2) is lane c of table[e].
+struct TurnLanes8 {
+  Lane8 table[9];
+};
+template <class Domain> WETDEM_AVX512 WETDEM_INLINE TurnLanes8 turn_lanes8(const Domain& dom) {
+  TurnLanes8 t;
+  for (int e = 0; e < 9; ++e)
+    t.table[e] = lanes_from(
+        [&](int c) { return c < 3 ? dom.image_rotation(ImageCode(c))(e / 3, e % 3) : 0.0; });
+  return t;
+}
+/// The rotations of a block's eight pairs, lane by lane (by their image codes).
+struct Turn8 {
+  Lane8 m[9];
+};
+WETDEM_AVX512 WETDEM_INLINE Turn8 block_turns8(const TurnLanes8& t, const LaneBlock8& b) {
+  const __m512i code = _mm512_maskz_cvtepu8_epi64(
+      Mask8(0xFF), _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b.image)));
+  Turn8 r;
+  for (int e = 0; e < 9; ++e)
+    r.m[e] = _mm512_maskz_permutexvar_pd(Mask8(0xFF), code, t.table[e]);
+  return r;
+}
+/// R a and R^T a lane by lane, each row summed as Eigen sums a 3 x 3 product's
+/// ((r0 a0 + r1 a1) + r2 a2), so that seam pairs get the bits of the one-pair kernel's
+/// image_vector and from_image_vector.
+WETDEM_AVX512 WETDEM_INLINE LaneVec8 turned8(const Turn8& R, const LaneVec8& a) {
+  const Lane8* m = R.m;
+  return {(m[0] * a.x + m[1] * a.y) + m[2] * a.z, (m[3] * a.x + m[4] * a.y) + m[5] * a.z,
+          (m[6] * a.x + m[7] * a.y) + m[8] * a.z};
+}
+WETDEM_AVX512 WETDEM_INLINE LaneVec8 turned_back8(const Turn8& R, const LaneVec8& a) {
+  const Lane8* m = R.m;
+  return {(m[0] * a.x + m[3] * a.y) + m[6] * a.z, (m[1] * a.x + m[4] * a.y) + m[7] * a.z,
+          (m[2] * a.x + m[5] * a.y) + m[8] * a.z};
+}
+/// lane_pairs_load8 for a block with pairs across a rotating seam: d = R x_j - x_i with each
+/// pair's image rotation R (the identity for the block's other pairs), as image_position does.
+WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_turned8(const LaneData& s, const Turn8& R,
+                                                          const LaneBlock8& b) {
+  Lane8 XI[4], XJ[4];
+  lane_positions8(s, b, XI, XJ);
+  const LaneVec8 xj = turned8(R, {XJ[0], XJ[1], XJ[2]});
+  return {{xj.x - XI[0], xj.y - XI[1], xj.z - XI[2]}, XI[3] + XJ[3], XI[3], XJ[3]};
 }
 /// v_i - v_j of the block's pairs, as lanes.
 WETDEM_AVX512 WETDEM_INLINE LaneVec8 lane_relative_velocity8(const LaneData& s,
@@ -212,7 +264,116 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
     lane_pairs_block(model, data, out, pairs, k, end - k);
 }
 
-/// lane_pairs_tangential with eight pairs per block (Model::lanes8_tangential).
+/// Block k .. k + 8 of lane_pairs_tangential8. Turned: some pair of the block is seen across a
+/// rotating seam (turns: the domain's rotations), so every partner's position, velocity and spin
+/// is turned into the frame of i by its pair's image rotation, and its share of force and torque
+/// turned back, with the one-pair kernel's operations (pair_contribution, scalar_block).
+template <bool Turned, class Model, class State, class Domain, class Events>
+WETDEM_AVX512 WETDEM_INLINE void
+tangential_block8(const Model& model, const Particles<double>& p, PairList<State>& list,
+                  const Domain& box, const LaneData& data, const ShiftLanes8& shifts,
+                  [[maybe_unused]] const TurnLanes8* turns, const ListData& pairs, State* history,
+                  std::size_t k, double dt, Events& events, const LaneSink<true>& out) {
+  const Lane8 zero = lane8(0.0), half = lane8(0.5);
+  const LaneBlock8 b = lane_block8(pairs, k);
+  [[maybe_unused]] Turn8 R;
+  LanePairs8 g;
+  if constexpr (Turned) {
+    R = block_turns8(*turns, b);
+    g = lane_pairs_turned8(data, R, b);
+  } else {
+    g = lane_pairs_load8(data, shifts, b);
+  }
+  State* st[8];
+  int bonded = 0;
+  for (std::size_t l = 0; l < 8; ++l) {
+    st[l] = history + k + l;
+    bonded |= int(Model::bonded(*st[l])) << l;
+  }
+  const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
+  const Mask8 keep = Mask8(_mm512_cmp_pd_mask(d2, act * act, _CMP_NGE_UQ) | bonded);
+  if (keep == 0) { // nothing touches or holds: released, as scalar
+    for (std::size_t l = 0; l < 8; ++l)
+      Model::release(*st[l]);
+    return;
+  }
+  const LaneVec8 spin_i = lane_vec8(data.w, b.i);
+  LaneVec8 spin_j = lane_vec8(data.w, b.j);
+  if constexpr (Turned)
+    spin_j = turned8(R, spin_j);
+  LaneContact8 c;
+  const Lane8 dist = lane_sqrt(d2);
+  c.n = lane_normal8(g.d, dist);
+  c.overlap = act - dist;
+  c.r_i = g.r_i;
+  c.r_j = g.r_j;
+  const Lane8 h = half * c.overlap;
+  const Lane8 ai = c.r_i - h, aj = c.r_j - h;
+  const LaneVec8 arm{ai * spin_i.x + aj * spin_j.x, ai * spin_i.y + aj * spin_j.y,
+                     ai * spin_i.z + aj * spin_j.z};
+  const LaneVec8 turn = lane_cross8(arm, c.n);
+  LaneVec8 dv;
+  if constexpr (Turned) {
+    const LaneVec8 vi = lane_vec8(data.v, b.i), vj = turned8(R, lane_vec8(data.v, b.j));
+    dv = {vi.x - vj.x, vi.y - vj.y, vi.z - vj.z};
+  } else {
+    dv = lane_relative_velocity8(data, b);
+  }
+  c.vrel = {dv.x + turn.x, dv.y + turn.y, dv.z + turn.z};
+  c.vn = lane_dot8(c.vrel, c.n);
+  c.dt = lane8(dt);
+  typename Model::lane_state8 ls;
+  Model::load_lanes8(ls, st);
+  const Mask8 touch = lanes_greater(c.overlap, zero);
+  if ((keep & model.lanes_need_scalar8(c, ls, touch)) != 0) {
+    scalar_block(model, p, list, box, k, k + 8, dt, events, out);
+    return;
+  }
+  LaneForce8 f{zero, zero, {zero, zero, zero}};
+  model.lanes8(c, ls, f, touch);
+  Model::store_lanes8(ls, st, keep);
+  for (std::size_t l = 0; l < 8; ++l)
+    if (!(keep & (1 << l)))
+      Model::release(*st[l]);
+  const LaneVec8 F{_mm512_maskz_mov_pd(keep, f.tangential.x - f.normal * c.n.x),
+                   _mm512_maskz_mov_pd(keep, f.tangential.y - f.normal * c.n.y),
+                   _mm512_maskz_mov_pd(keep, f.tangential.z - f.normal * c.n.z)};
+  const LaneVec8 nt = lane_cross8(c.n, f.tangential);
+  const Lane8 ki = _mm512_maskz_mov_pd(keep, ai), kj = _mm512_maskz_mov_pd(keep, aj);
+  __m256d Fr[8], Tir[8], Tjr[8];
+  lane_records8(F, Fr);
+  lane_records8({ki * nt.x, ki * nt.y, ki * nt.z}, Tir);
+  const LaneVec8 Tj{kj * nt.x, kj * nt.y, kj * nt.z};
+  if constexpr (Turned) {
+    __m256d Fjr[8];
+    lane_records8(turned_back8(R, F), Fjr);
+    lane_records8(turned_back8(R, Tj), Tjr);
+    for (std::size_t l = 0; l < 8; ++l)
+      if (keep & (1 << l))
+        out.put_turned(b.i[l], b.j[l], Fr[l], Tir[l], Fjr[l], Tjr[l]);
+  } else {
+    lane_records8(Tj, Tjr);
+    for (std::size_t l = 0; l < 8; ++l)
+      if (keep & (1 << l))
+        out.put(b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
+  }
+}
+
+/// The turned block out of line: inlined beside the plain one, it made the loop's other blocks
+/// slower (the quick demo's run 5-8 % longer instead of shorter).
+template <class Model, class State, class Domain, class Events>
+WETDEM_AVX512 __attribute__((noinline)) void
+seam_block8(const Model& model, const Particles<double>& p, PairList<State>& list,
+            const Domain& box, const LaneData& data, const ShiftLanes8& shifts,
+            const TurnLanes8& turns, const ListData& pairs, State* history, std::size_t k,
+            double dt, Events& events, const LaneSink<true>& out) {
+  tangential_block8<true>(model, p, list, box, data, shifts, &turns, pairs, history, k, dt, events,
+                          out);
+}
+
+/// lane_pairs_tangential with eight pairs per block (Model::lanes8_tangential). Blocks with a pair
+/// across a rotating seam take the turned form of the block (in the four-pair kernel they run on
+/// the one-pair path).
 template <class Model, class State, class Domain, class Events>
 WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<double>& p,
                                           PairList<State>& list, const Domain& box, LaneStore& s,
@@ -220,10 +381,12 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
                                           Events& events) {
   const LaneData data = lane_data(s);
   const LaneSink<true> out{data.f, data.t};
-  State* const history = &list.state[0];
-  const Lane8 zero = lane8(0.0), half = lane8(0.5);
   const ShiftLanes8 shifts = shift_lanes8(data);
   const ListData pairs = list_data(list);
+  State* const history = &list.state[0];
+  [[maybe_unused]] TurnLanes8 turns;
+  if constexpr (rotating_domain<Domain>::value)
+    turns = turn_lanes8(box);
   std::size_t k = begin;
   for (; k + 8 <= end; k += 8) {
     if constexpr (rotating_domain<Domain>::value) {
@@ -231,66 +394,12 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
       for (std::size_t l = 0; l < 8; ++l)
         seam |= pairs.image[k + l] != Domain::identity;
       if (seam) {
-        scalar_block(model, p, list, box, k, k + 8, dt, events, out);
+        seam_block8(model, p, list, box, data, shifts, turns, pairs, history, k, dt, events, out);
         continue;
       }
     }
-    const LaneBlock8 b = lane_block8(pairs, k);
-    const LanePairs8 g = lane_pairs_load8(data, shifts, b);
-    State* st[8];
-    int bonded = 0;
-    for (std::size_t l = 0; l < 8; ++l) {
-      st[l] = history + k + l;
-      bonded |= int(Model::bonded(*st[l])) << l;
-    }
-    const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
-    const Mask8 keep = Mask8(_mm512_cmp_pd_mask(d2, act * act, _CMP_NGE_UQ) | bonded);
-    if (keep == 0) { // nothing touches or holds: released, as scalar
-      for (std::size_t l = 0; l < 8; ++l)
-        Model::release(*st[l]);
-      continue;
-    }
-    const LaneVec8 spin_i = lane_vec8(data.w, b.i), spin_j = lane_vec8(data.w, b.j);
-    LaneContact8 c;
-    const Lane8 dist = lane_sqrt(d2);
-    c.n = lane_normal8(g.d, dist);
-    c.overlap = act - dist;
-    c.r_i = g.r_i;
-    c.r_j = g.r_j;
-    const Lane8 h = half * c.overlap;
-    const Lane8 ai = c.r_i - h, aj = c.r_j - h;
-    const LaneVec8 arm{ai * spin_i.x + aj * spin_j.x, ai * spin_i.y + aj * spin_j.y,
-                       ai * spin_i.z + aj * spin_j.z};
-    const LaneVec8 turn = lane_cross8(arm, c.n);
-    const LaneVec8 dv = lane_relative_velocity8(data, b);
-    c.vrel = {dv.x + turn.x, dv.y + turn.y, dv.z + turn.z};
-    c.vn = lane_dot8(c.vrel, c.n);
-    c.dt = lane8(dt);
-    typename Model::lane_state8 ls;
-    Model::load_lanes8(ls, st);
-    const Mask8 touch = lanes_greater(c.overlap, zero);
-    if ((keep & model.lanes_need_scalar8(c, ls, touch)) != 0) {
-      scalar_block(model, p, list, box, k, k + 8, dt, events, out);
-      continue;
-    }
-    LaneForce8 f{zero, zero, {zero, zero, zero}};
-    model.lanes8(c, ls, f, touch);
-    Model::store_lanes8(ls, st, keep);
-    for (std::size_t l = 0; l < 8; ++l)
-      if (!(keep & (1 << l)))
-        Model::release(*st[l]);
-    const LaneVec8 F{_mm512_maskz_mov_pd(keep, f.tangential.x - f.normal * c.n.x),
-                     _mm512_maskz_mov_pd(keep, f.tangential.y - f.normal * c.n.y),
-                     _mm512_maskz_mov_pd(keep, f.tangential.z - f.normal * c.n.z)};
-    const LaneVec8 nt = lane_cross8(c.n, f.tangential);
-    const Lane8 ki = _mm512_maskz_mov_pd(keep, ai), kj = _mm512_maskz_mov_pd(keep, aj);
-    __m256d Fr[8], Tir[8], Tjr[8];
-    lane_records8(F, Fr);
-    lane_records8({ki * nt.x, ki * nt.y, ki * nt.z}, Tir);
-    lane_records8({kj * nt.x, kj * nt.y, kj * nt.z}, Tjr);
-    for (std::size_t l = 0; l < 8; ++l)
-      if (keep & (1 << l))
-        out.put(b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
+    tangential_block8<false>(model, p, list, box, data, shifts, nullptr, pairs, history, k, dt,
+                             events, out);
   }
   if (k < end)
     lane_pairs_tangential(model, p, list, box, s, k, end, dt, events);
