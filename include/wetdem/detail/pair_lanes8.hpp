@@ -126,12 +126,16 @@ WETDEM_AVX512 WETDEM_INLINE void lane_positions8(const LaneData& s, const LaneBl
   transpose8(XI);
   transpose8(XJ);
 }
+/// The block's eight image codes, one per 64-bit lane.
+WETDEM_AVX512 WETDEM_INLINE __m512i image_codes8(const LaneBlock8& b) {
+  return _mm512_maskz_cvtepu8_epi64(Mask8(0xFF),
+                                    _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b.image)));
+}
 WETDEM_AVX512 WETDEM_INLINE LanePairs8 lane_pairs_load8(const LaneData& s, const ShiftLanes8& sh,
                                                         const LaneBlock8& b) {
   Lane8 XI[4], XJ[4];
   lane_positions8(s, b, XI, XJ);
-  const __m512i code = _mm512_maskz_cvtepu8_epi64(
-      Mask8(0xFF), _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b.image)));
+  const __m512i code = image_codes8(b);
   Lane8 xj[3];
   for (int e = 0; e < 3; ++e)
     xj[e] = XJ[e] + Lane8(_mm512_permutex2var_pd(sh.lo[e], code, sh.hi[e]));
@@ -155,8 +159,7 @@ struct Turn8 {
   Lane8 m[9];
 };
 WETDEM_AVX512 WETDEM_INLINE Turn8 block_turns8(const TurnLanes8& t, const LaneBlock8& b) {
-  const __m512i code = _mm512_maskz_cvtepu8_epi64(
-      Mask8(0xFF), _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b.image)));
+  const __m512i code = image_codes8(b);
   Turn8 r;
   for (int e = 0; e < 9; ++e)
     r.m[e] = _mm512_maskz_permutexvar_pd(Mask8(0xFF), code, t.table[e]);
@@ -340,23 +343,19 @@ tangential_block8(const Model& model, const Particles<double>& p, PairList<State
                    _mm512_maskz_mov_pd(keep, f.tangential.z - f.normal * c.n.z)};
   const LaneVec8 nt = lane_cross8(c.n, f.tangential);
   const Lane8 ki = _mm512_maskz_mov_pd(keep, ai), kj = _mm512_maskz_mov_pd(keep, aj);
-  __m256d Fr[8], Tir[8], Tjr[8];
+  __m256d Fr[8], Tir[8], Fjr[8], Tjr[8];
   lane_records8(F, Fr);
   lane_records8({ki * nt.x, ki * nt.y, ki * nt.z}, Tir);
   const LaneVec8 Tj{kj * nt.x, kj * nt.y, kj * nt.z};
+  lane_records8(Turned ? turned_back8(R, Tj) : Tj, Tjr);
+  const __m256d* Fj = Fr; // j's share of the force, in j's own frame
   if constexpr (Turned) {
-    __m256d Fjr[8];
     lane_records8(turned_back8(R, F), Fjr);
-    lane_records8(turned_back8(R, Tj), Tjr);
-    for (std::size_t l = 0; l < 8; ++l)
-      if (keep & (1 << l))
-        out.put_turned(b.i[l], b.j[l], Fr[l], Tir[l], Fjr[l], Tjr[l]);
-  } else {
-    lane_records8(Tj, Tjr);
-    for (std::size_t l = 0; l < 8; ++l)
-      if (keep & (1 << l))
-        out.put(b.i[l], b.j[l], Fr[l], Tir[l], Tjr[l]);
+    Fj = Fjr;
   }
+  for (std::size_t l = 0; l < 8; ++l)
+    if (keep & (1 << l))
+      out.put_turned(b.i[l], b.j[l], Fr[l], Tir[l], Fj[l], Tjr[l]);
 }
 
 /// The turned block out of line: inlined beside the plain one, it made the loop's other blocks
