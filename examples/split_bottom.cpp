@@ -14,9 +14,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 
@@ -31,6 +33,30 @@ using namespace split_bottom;
 
 namespace {
 
+/// Checks of a real option that name the value and the valid range in plain words (CLI11's
+/// PositiveNumber writes out the largest double in full as the range's end) and turn away NaN
+/// and infinity (which CLI11's number and range checks let through, to fail later in the run).
+CLI::Validator real_check(std::function<bool(double)> ok, const std::string& range,
+                          const std::string& name) {
+  return CLI::Validator(
+      [ok, range](std::string& text) {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v) || !ok(v))
+          return "must be a finite number " + range + ", got " + text;
+        return std::string();
+      },
+      name);
+}
+const CLI::Validator positive = real_check([](double v) { return v > 0; }, "> 0", "POSITIVE");
+const CLI::Validator non_negative =
+    real_check([](double v) { return v >= 0; }, ">= 0", "NONNEGATIVE");
+CLI::Validator within(double lo, double hi) {
+  char range[64];
+  std::snprintf(range, sizeof range, "in [%g, %g]", lo, hi);
+  return real_check([lo, hi](double v) { return v >= lo && v <= hi; }, range,
+                    std::string("FLOAT ") + range);
+}
+
 void parse(CLI::App& app, Config& c, int argc, char** argv) {
   // --quick changes defaults, so it is looked at first: the option table, --help and the
   // configuration written back then show the values the run uses.
@@ -44,62 +70,62 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
   auto geo = "Geometry";
   app.add_option("--outer-radius", c.outer_radius, "R_o, rotating outer cylinder [m]")
       ->group(geo)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--inner-radius", c.inner_radius, "R_i, fixed inner cylinder [m]")
       ->group(geo)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--split-radius", c.split_radius, "R_s, the bottom rotates outside it [m]")
       ->group(geo)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--rotation", c.rotation, "Omega, rotation rate [rev/s]")
       ->group(geo)
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative)
       ->capture_default_str();
   app.add_option("--angle", c.angle_deg, "wedge opening angle [deg], 360 = full cell")
       ->group(geo)
-      ->check(CLI::Range(1.0, 360.0))
+      ->check(within(1.0, 360.0))
       ->capture_default_str();
   app.add_option("--fill-height", c.fill_height, "H, filling height [m] (sets the particle count)")
       ->group(geo)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--particles", c.particles, "particle count (0: from the filling height)")
       ->group(geo)
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative)
       ->capture_default_str();
   app.add_option("--solid-fraction", c.solid_fraction, "solid fraction used to derive the count")
       ->group(geo)
-      ->check(CLI::Range(0.05, 0.74))
+      ->check(within(0.05, 0.74))
       ->capture_default_str();
   auto mat = "Particles and contacts (Table I)";
   app.add_option("--mean-radius", c.mean_radius,
                  "r_p, mean radius; radii uniform in [2/3, 4/3] r_p [m]")
       ->group(mat)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--density", c.density, "particle density [kg/m^3]")
       ->group(mat)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--stiffness", c.stiffness, "k, normal stiffness [N/m]")
       ->group(mat)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--damping", c.damping, "gamma_0, normal damping [kg/s]")
       ->group(mat)
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative)
       ->capture_default_str();
   app.add_option("--friction", c.friction, "mu_p, sliding friction coefficient [-]")
       ->group(mat)
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative)
       ->capture_default_str();
   app.add_option("--wall-friction", c.wall_friction,
                  "sliding friction of particle-wall contacts [-]")
       ->group(mat)
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative)
       ->capture_default_str();
   app.add_option("--rough-bottom", c.rough_bottom,
                  "glue a layer of spheres (radius r_p) to the bottom")
@@ -107,11 +133,11 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--surface-tension", c.surface_tension, "sigma [N/m]")
       ->group(mat)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--contact-angle", c.contact_angle_deg, "theta [deg]")
       ->group(mat)
-      ->check(CLI::Range(0.0, 89.999))
+      ->check(within(0.0, 89.999))
       ->capture_default_str();
   app.add_option("--separation-radius", c.separation_radius,
                  "r in S* = S sqrt(r / V_b): effective (r_eff) or mean (r_p)")
@@ -121,16 +147,16 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
   app.add_option("--taper", c.taper,
                  "fraction of S_c over which the bridge force falls to 0 (0: cut at S_c) [-]")
       ->group(mat)
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(within(0.0, 1.0))
       ->capture_default_str();
   auto liq = "Liquid";
   app.add_option("--film-volume", c.film_volume, "V_f0, initial film per particle [m^3]")
       ->group(liq)
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative)
       ->capture_default_str();
   app.add_option("--beta", c.beta, "V_max = beta r_p^3 [-]")
       ->group(liq)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--initial", c.initial, "initial condition: A (films) or B (bridges)")
       ->group(liq)
@@ -149,35 +175,35 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
   auto run = "Run control";
   app.add_option("--steps-per-collision", c.steps_per_collision, "dt = t_c(mean pair) / this [-]")
       ->group(run)
-      ->check(CLI::Range(5.0, 1e4))
+      ->check(within(5.0, 1e4))
       ->capture_default_str();
   app.add_option("--skin", c.skin, "neighbour-list skin [m]")
       ->group(run)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--relax-ratio", c.relax_ratio, "pouring ends once E_kin/E_pot < this [-]")
       ->group(run)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--max-pour-time", c.max_pour_time, "longest pour and relaxation [s]")
       ->group(run)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--shear-strain", c.shear_strain, "global shear gamma_g to reach [-]")
       ->group(run)
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative)
       ->capture_default_str();
   app.add_option("--snapshot-interval", c.snapshot_interval, "time between ParaView snapshots [s]")
       ->group(run)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--series-interval", c.series_interval, "time between time-series rows [s]")
       ->group(run)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_option("--checkpoint-interval", c.checkpoint_interval, "time between checkpoints [s]")
       ->group(run)
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->capture_default_str();
   app.add_flag("--resume", c.resume,
                "continue the run in --output from its last checkpoint (give the same options, e.g. "
@@ -192,7 +218,7 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
       ->group(an)
       ->capture_default_str();
   app.add_option("--analysis-interval", c.analysis_interval, "time between analysed snapshots [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->group(an)
       ->capture_default_str();
   app.add_option("--analysis-window", c.analysis_window, "snapshots averaged per window [-]")
@@ -200,22 +226,22 @@ void parse(CLI::App& app, Config& c, int argc, char** argv) {
       ->group(an)
       ->capture_default_str();
   app.add_option("--cg-width", c.cg_width, "coarse-graining Gaussian width [mean radii]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->group(an)
       ->capture_default_str();
   app.add_option("--cg-spacing", c.cg_spacing, "coarse-graining grid spacing [mean radii]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive)
       ->group(an)
       ->capture_default_str();
   app.add_option("--alpha", c.alpha, "shear band: gammadot >= alpha gammadot_max(z) [-]")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(within(0.0, 1.0))
       ->group(an)
       ->capture_default_str();
   app.add_option("--sort-every", c.sort_every,
                  "sort particle storage into cell order every N-th list rebuild (0: never); "
                  "keeps memory in the order threads and caches use it; results do not depend "
                  "on it")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative)
       ->group(run)
       ->capture_default_str();
   app.add_option("--threads", c.threads, "threads (OpenMP); results do not depend on it")
@@ -427,6 +453,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  const unsigned cores = std::thread::hardware_concurrency();
+  if (cores > 0 && unsigned(cfg.threads) > cores)
+    std::fprintf(stderr,
+                 "warning: --threads %d is more than this machine's %u hardware threads: the run "
+                 "will be slower, not faster\n",
+                 cfg.threads, cores);
   try {
     namespace fs = std::filesystem;
     fs::create_directories(cfg.output);

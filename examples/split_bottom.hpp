@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -240,6 +242,14 @@ struct Cell {
   std::size_t carried_size = 0, carried_rebuilds = std::size_t(-1);
 
   void place_particles() {
+    if (particle_count(cfg) <= 0) {
+      char text[300];
+      std::snprintf(text, sizeof text,
+                    "--fill-height %g: at --solid-fraction %g it holds no sphere of --mean-radius "
+                    "%g m; raise the height, lower the radius or set --particles",
+                    cfg.fill_height, cfg.solid_fraction, cfg.mean_radius);
+      throw std::invalid_argument(text);
+    }
     const long n = particle_count(cfg) + long(sim.particles().size()); // after the glued layer
     const double base = cfg.rough_bottom ? 2 * cfg.mean_radius : 0;
     const double rmin = min_radius(cfg), rmax = 2 * rmin, d = 2.1 * rmax;
@@ -248,6 +258,7 @@ struct Cell {
     std::uniform_real_distribution<double> radius(rmin, rmax), jitter(-0.02 * d, 0.02 * d);
     auto& p = sim.particles();
     for (int layer = 0; long(p.size()) < n; ++layer) {
+      const std::size_t before = p.size();
       const double z = base + rmax + layer * d;
       for (double x = d / 2; x < cfg.outer_radius && long(p.size()) < n; x += d)
         for (double y = -cfg.outer_radius; y < cfg.outer_radius && long(p.size()) < n; y += d) {
@@ -260,9 +271,19 @@ struct Cell {
           p.add({x + jitter(rng), y + jitter(rng), z}, radius(rng), cfg.density, Motion::free,
                 {jitter(rng), jitter(rng), 0});
         }
-      if (layer > 100000)
-        break;
+      if (p.size() == before) // every layer has the same sites: none will ever fit
+        throw std::invalid_argument(no_room_message(d));
     }
+  }
+  /// Why no sphere fits: the lattice of place_particles (spacing d) has no site in the cell.
+  std::string no_room_message(double d) const {
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "--mean-radius %g: no sphere fits in the cell (the spheres are placed %g m "
+                  "apart, more than the %g deg wedge between R_i = %g and R_o = %g m can hold); "
+                  "lower --mean-radius or widen the cell",
+                  cfg.mean_radius, d, cfg.angle_deg, cfg.inner_radius, cfg.outer_radius);
+    return text;
   }
 
   void set_rotation(double w) {

@@ -92,4 +92,8 @@ if(WETDEM_BUILD_EXAMPLES)
            COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/split_bottom_quick.sh"
                    "$<TARGET_FILE:wetdem_split_bottom>")
   set_tests_properties(split_bottom_quick_and_resume PROPERTIES LABELS "example" TIMEOUT 900)
+  add_test(NAME split_bottom_bad_input
+           COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/split_bottom_bad_input.sh"
+                   "$<TARGET_FILE:wetdem_split_bottom>")
+  set_tests_properties(split_bottom_bad_input PROPERTIES LABELS "example" TIMEOUT 300)
 endif()
