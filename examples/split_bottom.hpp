@@ -128,8 +128,6 @@ inline LiquidMigration<> make_liquid(const Config& c) {
   return LiquidMigration<>(l);
 }
 
-/// Parses the command line and an optional configuration file; throws CLI::ParseError.
-
 /// The cell: wedge domain, cylinders, split bottom, particles on a loose lattice above the floor.
 struct Cell {
   Config cfg;
@@ -138,6 +136,18 @@ struct Cell {
   double shear_start = 0;
 
   static Sim::Params params(const Config& c, const Wet& model) {
+    // The step comes from a mean pair's collision time, which an overdamped pair lacks: said in
+    // the options' terms (the library names its own parameter, the effective mass).
+    const double m = mean_pair_mass(c);
+    if (!(c.damping * c.damping < 4 * c.stiffness * m)) {
+      char text[400];
+      std::snprintf(text, sizeof text,
+                    "--damping %g: two mean spheres (--density %g, --mean-radius %g) on "
+                    "--stiffness %g would not bounce (overdamped: needs damping^2 < 4 stiffness "
+                    "m_eff = %g); lower --damping, or raise --stiffness or --density",
+                    c.damping, c.density, c.mean_radius, c.stiffness, 4 * c.stiffness * m);
+      throw std::invalid_argument(text);
+    }
     Sim::Params sp;
     sp.dt =
         model.get<LinearViscoelastic<>>().collision_time(mean_pair_mass(c)) / c.steps_per_collision;

@@ -43,4 +43,5 @@ expect --solid-fraction 0.9 -- "--solid-fraction" "got 0.9" "[0.05, 0.74]"
 expect --inner-radius 0.2 -- "--split-radius" "0.200000"
 expect --mean-radius 0.02 -- "--mean-radius 0.02" "no sphere fits"
 expect --fill-height 1e-9 -- "--fill-height 1e-09" "holds no sphere"
+expect --density 1e-9 -- "--damping 0.005" "--density 1e-09" "overdamped"
 exit $failed
