@@ -426,3 +426,30 @@ TEST_CASE("non-finite input is refused by name", "[stability]") {
   CHECK_THROWS_WITH(p.add({0, 0, 0}, nan, rho), Has("'radius'"));
   CHECK(p.empty());
 }
+
+TEST_CASE("a NaN or infinity that appears mid-run stops the run with the particle named",
+          "[stability]") {
+  const double nan = std::numeric_limits<double>::quiet_NaN(),
+               inf = std::numeric_limits<double>::infinity();
+  // What goes bad: a position, or a velocity (the next drift then makes the position bad).
+  for (int what = 0; what < 4; ++what) {
+    BoxSim<Wet, LiquidMigration<>> sim(wet_model(), {dt_of(), 2e-4, gravity}, box(12e-3),
+                                       migration());
+    fill(sim, 40, 3);
+    sim.run(20);
+    const std::size_t k = 7;
+    const auto id = sim.particles().id[k];
+    auto& p = sim.particles();
+    if (what == 0)
+      p.x[k][0] = nan;
+    else if (what == 1)
+      p.x[k][2] = inf;
+    else if (what == 2)
+      p.v[k][1] = nan;
+    else
+      p.v[k][2] = -inf;
+    const std::string named = "particle id " + std::to_string(id) + " ";
+    // Within two steps: the skin check counts a NaN travel as moved, and the rebuild refuses.
+    CHECK_THROWS_WITH(sim.run(2), Has(named) && Has("non-finite position"));
+  }
+}

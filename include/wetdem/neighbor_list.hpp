@@ -12,7 +12,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
+#include <stdexcept>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -209,8 +211,10 @@ public:
   void operator()(std::size_t begin, std::size_t end) {
     if (moved_.load(std::memory_order_relaxed))
       return;
+    // Written as "not within" so that a NaN travel counts as moved: the rebuild it causes then
+    // names the particle (NeighborList::rebuild) instead of the run going on silently.
     for (std::size_t k = begin; k < end; ++k)
-      if ((x_[k] - ref_[k]).squaredNorm() > limit2_) {
+      if (!((x_[k] - ref_[k]).squaredNorm() <= limit2_)) {
         moved_.store(true, std::memory_order_relaxed);
         return;
       }
@@ -297,6 +301,7 @@ public:
   /// cell search runs on `threads` threads (OpenMP), each over a contiguous run of cells; their
   /// pairs are joined in cell order, so the list is the same for any thread count.
   void rebuild(Particles<T>& p, const Domain& dom, int threads = 1) {
+    require_finite_positions(p);
     if constexpr (detail::rotating_domain<Domain>::value)
       dom.wrap(p, turned_);
     else
@@ -358,6 +363,22 @@ public:
   }
 
 private:
+  /// A position that is NaN or infinite (from a time step too large for some contact, or set
+  /// from outside) would be binned nowhere and meet nothing: stop with the particle named.
+  static void require_finite_positions(const Particles<T>& p) {
+    for (std::size_t k = 0; k < p.size(); ++k)
+      if (!p.x[k].allFinite()) {
+        char text[300];
+        std::snprintf(text, sizeof text,
+                      "wetdem: particle id %llu (storage index %zu) has a non-finite position "
+                      "(%g, %g, %g) at a neighbour-list rebuild: a time step too large for its "
+                      "contacts, or a NaN set from outside, produced it",
+                      static_cast<unsigned long long>(p.id[k]), k, double(p.x[k][0]),
+                      double(p.x[k][1]), double(p.x[k][2]));
+        throw std::runtime_error(text);
+      }
+  }
+
   /// The new list: the candidates, each with the history of its old entry if it had one, then
   /// the bonded old entries no candidate matched, written in touching-first order. With nt > 1
   /// threads the candidates must be unique (pair and image), as the cell search's are: each then
