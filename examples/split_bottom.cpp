@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -40,8 +41,9 @@ CLI::Validator real_check(std::function<bool(double)> ok, const std::string& ran
                           const std::string& name) {
   return CLI::Validator(
       [ok, range](std::string& text) {
-        double v = 0;
-        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v) || !ok(v))
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0' || !std::isfinite(v) || !ok(v))
           return "must be a finite number " + range + ", got " + text;
         return std::string();
       },
