@@ -128,6 +128,13 @@ inline LiquidMigration<> make_liquid(const Config& c) {
   return LiquidMigration<>(l);
 }
 
+/// Stops the run before it starts with a message (printf format) that names the options.
+template <class... A> [[noreturn]] void refuse(const char* format, A... args) {
+  char text[600];
+  std::snprintf(text, sizeof text, format, args...);
+  throw std::invalid_argument(text);
+}
+
 /// The cell: wedge domain, cylinders, split bottom, particles on a loose lattice above the floor.
 struct Cell {
   Config cfg;
@@ -136,21 +143,16 @@ struct Cell {
   double shear_start = 0;
 
   static Sim::Params params(const Config& c, const Wet& model) {
-    // The step comes from a mean pair's collision time, which an overdamped pair lacks: said in
-    // the options' terms (the library names its own parameter, the effective mass).
-    const double m = mean_pair_mass(c);
-    if (!(c.damping * c.damping < 4 * c.stiffness * m)) {
-      char text[400];
-      std::snprintf(text, sizeof text,
-                    "--damping %g: two mean spheres (--density %g, --mean-radius %g) on "
-                    "--stiffness %g would not bounce (overdamped: needs damping^2 < 4 stiffness "
-                    "m_eff = %g); lower --damping, or raise --stiffness or --density",
-                    c.damping, c.density, c.mean_radius, c.stiffness, 4 * c.stiffness * m);
-      throw std::invalid_argument(text);
-    }
     Sim::Params sp;
-    sp.dt =
-        model.get<LinearViscoelastic<>>().collision_time(mean_pair_mass(c)) / c.steps_per_collision;
+    try {
+      sp.dt = model.get<LinearViscoelastic<>>().collision_time(mean_pair_mass(c)) /
+              c.steps_per_collision;
+    } catch (const std::invalid_argument& e) { // said in the options' terms too
+      refuse("--damping %g: two mean spheres (--density %g, --mean-radius %g) on --stiffness %g "
+             "would not bounce (overdamped); lower --damping, or raise --stiffness or --density "
+             "(%s)",
+             c.damping, c.density, c.mean_radius, c.stiffness, e.what());
+    }
     sp.skin = c.skin;
     sp.threads = c.threads;
     sp.sort_every = c.sort_every;
@@ -252,15 +254,12 @@ struct Cell {
   std::size_t carried_size = 0, carried_rebuilds = std::size_t(-1);
 
   void place_particles() {
-    if (particle_count(cfg) <= 0) {
-      char text[300];
-      std::snprintf(text, sizeof text,
-                    "--fill-height %g: at --solid-fraction %g it holds no sphere of --mean-radius "
-                    "%g m; raise the height, lower the radius or set --particles",
-                    cfg.fill_height, cfg.solid_fraction, cfg.mean_radius);
-      throw std::invalid_argument(text);
-    }
-    const long n = particle_count(cfg) + long(sim.particles().size()); // after the glued layer
+    const long wanted = particle_count(cfg);
+    if (wanted <= 0)
+      refuse("--fill-height %g: at --solid-fraction %g it holds no sphere of --mean-radius %g m; "
+             "raise the height, lower the radius or set --particles",
+             cfg.fill_height, cfg.solid_fraction, cfg.mean_radius);
+    const long n = wanted + long(sim.particles().size()); // after the glued layer
     const double base = cfg.rough_bottom ? 2 * cfg.mean_radius : 0;
     const double rmin = min_radius(cfg), rmax = 2 * rmin, d = 2.1 * rmax;
     const double angle = cfg.angle_deg * pi<double> / 180;
@@ -282,18 +281,11 @@ struct Cell {
                 {jitter(rng), jitter(rng), 0});
         }
       if (p.size() == before) // every layer has the same sites: none will ever fit
-        throw std::invalid_argument(no_room_message(d));
+        refuse("--mean-radius %g: no sphere fits in the cell (the spheres are placed %g m apart, "
+               "more than the %g deg wedge between R_i = %g and R_o = %g m can hold); lower "
+               "--mean-radius or widen the cell",
+               cfg.mean_radius, d, cfg.angle_deg, cfg.inner_radius, cfg.outer_radius);
     }
-  }
-  /// Why no sphere fits: the lattice of place_particles (spacing d) has no site in the cell.
-  std::string no_room_message(double d) const {
-    char text[400];
-    std::snprintf(text, sizeof text,
-                  "--mean-radius %g: no sphere fits in the cell (the spheres are placed %g m "
-                  "apart, more than the %g deg wedge between R_i = %g and R_o = %g m can hold); "
-                  "lower --mean-radius or widen the cell",
-                  cfg.mean_radius, d, cfg.angle_deg, cfg.inner_radius, cfg.outer_radius);
-    return text;
   }
 
   void set_rotation(double w) {

@@ -12,8 +12,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
-#include <cstdio>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <type_traits>
 #include <utility>
@@ -368,14 +368,13 @@ private:
   static void require_finite_positions(const Particles<T>& p) {
     for (std::size_t k = 0; k < p.size(); ++k)
       if (!p.x[k].allFinite()) {
-        char text[300];
-        std::snprintf(text, sizeof text,
-                      "wetdem: particle id %llu (storage index %zu) has a non-finite position "
-                      "(%g, %g, %g) at a neighbour-list rebuild: a time step too large for its "
-                      "contacts, or a NaN set from outside, produced it",
-                      static_cast<unsigned long long>(p.id[k]), k, double(p.x[k][0]),
-                      double(p.x[k][1]), double(p.x[k][2]));
-        throw std::runtime_error(text);
+        std::ostringstream msg;
+        msg.precision(17);
+        msg << "wetdem: particle id " << p.id[k] << " (storage index " << k
+            << ") has a non-finite position (" << p.x[k][0] << ", " << p.x[k][1] << ", "
+            << p.x[k][2] << ") at a neighbour-list rebuild: a time step too large for its "
+            << "contacts, or a NaN set from outside, produced it";
+        throw std::runtime_error(msg.str());
       }
   }
 
