@@ -267,16 +267,27 @@ WETDEM_AVX512 void lane_pairs8(const Model model, LaneStore& s, const PairList<S
     lane_pairs_block(model, data, out, pairs, k, end - k);
 }
 
-/// Block k .. k + 8 of lane_pairs_tangential8. Turned: some pair of the block is seen across a
-/// rotating seam (turns: the domain's rotations), so every partner's position, velocity and spin
-/// is turned into the frame of i by its pair's image rotation, and its share of force and torque
-/// turned back, with the one-pair kernel's operations (pair_contribution, scalar_block).
-template <bool Turned, class Model, class State, class Domain, class Events>
+/// One block of lane_pairs_tangential8 between its two passes: the contacts' geometry and
+/// relative velocity, the laws' history as loaded, and the path the block takes.
+template <class Model> struct TangentialBlock8 {
+  enum Path : int { released, lanes, one_pair, seam };
+  LaneContact8 c;
+  typename Model::lane_state8 ls;
+  Mask8 keep, touch;
+  Path path;
+};
+
+/// The first pass over block k: everything up to the laws. It writes no force, history or event,
+/// except that a block where nothing touches or holds is released (as scalar). Turned: some pair
+/// of the block is seen across a rotating seam (turns: the domain's rotations), so every
+/// partner's position, velocity and spin is turned into the frame of i by its pair's image
+/// rotation, with the one-pair kernel's operations (pair_contribution).
+template <bool Turned, class Model, class State>
 WETDEM_AVX512 WETDEM_INLINE void
-tangential_block8(const Model& model, const Particles<double>& p, PairList<State>& list,
-                  const Domain& box, const LaneData& data, const ShiftLanes8& shifts,
-                  [[maybe_unused]] const TurnLanes8* turns, const ListData& pairs, State* history,
-                  std::size_t k, double dt, Events& events, const LaneSink<true>& out) {
+tangential_prepare8(const Model& model, const LaneData& data, const ShiftLanes8& shifts,
+                    [[maybe_unused]] const TurnLanes8* turns, const ListData& pairs, State* history,
+                    std::size_t k, TangentialBlock8<Model>& q) {
+  using Block = TangentialBlock8<Model>;
   const Lane8 zero = lane8(0.0), half = lane8(0.5);
   const LaneBlock8 b = lane_block8(pairs, k);
   [[maybe_unused]] Turn8 R;
@@ -294,17 +305,18 @@ tangential_block8(const Model& model, const Particles<double>& p, PairList<State
     bonded |= int(Model::bonded(*st[l])) << l;
   }
   const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
-  const Mask8 keep = Mask8(_mm512_cmp_pd_mask(d2, act * act, _CMP_NGE_UQ) | bonded);
-  if (keep == 0) { // nothing touches or holds: released, as scalar
+  q.keep = Mask8(_mm512_cmp_pd_mask(d2, act * act, _CMP_NGE_UQ) | bonded);
+  if (q.keep == 0) { // nothing touches or holds: released, as scalar
     for (std::size_t l = 0; l < 8; ++l)
       Model::release(*st[l]);
+    q.path = Block::released;
     return;
   }
   const LaneVec8 spin_i = lane_vec8(data.w, b.i);
   LaneVec8 spin_j = lane_vec8(data.w, b.j);
   if constexpr (Turned)
     spin_j = turned8(R, spin_j);
-  LaneContact8 c;
+  LaneContact8& c = q.c;
   const Lane8 dist = lane_sqrt(d2);
   c.n = lane_normal8(g.d, dist);
   c.overlap = act - dist;
@@ -324,17 +336,29 @@ tangential_block8(const Model& model, const Particles<double>& p, PairList<State
   }
   c.vrel = {dv.x + turn.x, dv.y + turn.y, dv.z + turn.z};
   c.vn = lane_dot8(c.vrel, c.n);
+  Model::load_lanes8(q.ls, st);
+  q.touch = lanes_greater(c.overlap, zero);
+  q.path =
+      (q.keep & model.lanes_need_scalar8(c, q.ls, q.touch)) != 0 ? Block::one_pair : Block::lanes;
+}
+
+/// The second pass over a block the first left on the lanes: the laws, the history, and force
+/// and torques on both particles (turned back into j's frame where Turned).
+template <bool Turned, class Model, class State>
+WETDEM_AVX512 WETDEM_INLINE void
+tangential_finish8(const Model& model, [[maybe_unused]] const TurnLanes8* turns,
+                   const ListData& pairs, State* history, std::size_t k, double dt,
+                   TangentialBlock8<Model>& q, const LaneSink<true>& out) {
+  const Lane8 zero = lane8(0.0), half = lane8(0.5);
+  LaneContact8& c = q.c;
   c.dt = lane8(dt);
-  typename Model::lane_state8 ls;
-  Model::load_lanes8(ls, st);
-  const Mask8 touch = lanes_greater(c.overlap, zero);
-  if ((keep & model.lanes_need_scalar8(c, ls, touch)) != 0) {
-    scalar_block(model, p, list, box, k, k + 8, dt, events, out);
-    return;
-  }
+  const Mask8 keep = q.keep;
+  State* st[8];
+  for (std::size_t l = 0; l < 8; ++l)
+    st[l] = history + k + l;
   LaneForce8 f{zero, zero, {zero, zero, zero}};
-  model.lanes8(c, ls, f, touch);
-  Model::store_lanes8(ls, st, keep);
+  model.lanes8(c, q.ls, f, q.touch);
+  Model::store_lanes8(q.ls, st, keep);
   for (std::size_t l = 0; l < 8; ++l)
     if (!(keep & (1 << l)))
       Model::release(*st[l]);
@@ -342,42 +366,60 @@ tangential_block8(const Model& model, const Particles<double>& p, PairList<State
                    _mm512_maskz_mov_pd(keep, f.tangential.y - f.normal * c.n.y),
                    _mm512_maskz_mov_pd(keep, f.tangential.z - f.normal * c.n.z)};
   const LaneVec8 nt = lane_cross8(c.n, f.tangential);
-  const Lane8 ki = _mm512_maskz_mov_pd(keep, ai), kj = _mm512_maskz_mov_pd(keep, aj);
+  const Lane8 h = half * c.overlap;
+  const Lane8 ki = _mm512_maskz_mov_pd(keep, c.r_i - h), kj = _mm512_maskz_mov_pd(keep, c.r_j - h);
+  const LaneBlock8 b = lane_block8(pairs, k);
   __m256d Fr[8], Tir[8], Fjr[8], Tjr[8];
   lane_records8(F, Fr);
   lane_records8({ki * nt.x, ki * nt.y, ki * nt.z}, Tir);
   const LaneVec8 Tj{kj * nt.x, kj * nt.y, kj * nt.z};
-  lane_records8(Turned ? turned_back8(R, Tj) : Tj, Tjr);
   const __m256d* Fj = Fr; // j's share of the force, in j's own frame
   if constexpr (Turned) {
+    const Turn8 R = block_turns8(*turns, b);
+    lane_records8(turned_back8(R, Tj), Tjr);
     lane_records8(turned_back8(R, F), Fjr);
     Fj = Fjr;
+  } else {
+    lane_records8(Tj, Tjr);
   }
   for (std::size_t l = 0; l < 8; ++l)
     if (keep & (1 << l))
       out.put_turned(b.i[l], b.j[l], Fr[l], Tir[l], Fj[l], Tjr[l]);
 }
 
-/// The turned block out of line: inlined beside the plain one, it made the loop's other blocks
-/// slower (the quick demo's run 5-8 % longer instead of shorter).
+/// A block with a pair across a rotating seam, both passes at once. Out of line: inlined beside
+/// the plain blocks, it made the loop's other blocks slower (the quick demo's run 5-8 % longer
+/// instead of shorter).
 template <class Model, class State, class Domain, class Events>
 WETDEM_AVX512 __attribute__((noinline)) void
 seam_block8(const Model& model, const Particles<double>& p, PairList<State>& list,
             const Domain& box, const LaneData& data, const ShiftLanes8& shifts,
             const TurnLanes8& turns, const ListData& pairs, State* history, std::size_t k,
             double dt, Events& events, const LaneSink<true>& out) {
-  tangential_block8<true>(model, p, list, box, data, shifts, &turns, pairs, history, k, dt, events,
-                          out);
+  using Block = TangentialBlock8<Model>;
+  Block q;
+  tangential_prepare8<true>(model, data, shifts, &turns, pairs, history, k, q);
+  if (q.path == Block::lanes)
+    tangential_finish8<true>(model, &turns, pairs, history, k, dt, q, out);
+  else if (q.path == Block::one_pair)
+    scalar_block(model, p, list, box, k, k + 8, dt, events, out);
 }
 
-/// lane_pairs_tangential with eight pairs per block (Model::lanes8_tangential). Blocks with a pair
-/// across a rotating seam take the turned form of the block (in the four-pair kernel they run on
-/// the one-pair path).
+/// lane_pairs_tangential with eight pairs per block (Model::lanes8_tangential), in two passes
+/// over each chunk of 16 blocks: the first prepares every block (tangential_prepare8), the second
+/// finishes them in list order, blocks with an event on the one-pair path (scalar_block) and
+/// blocks across a rotating seam on their turned form (in the four-pair kernel they run on the
+/// one-pair path). A block is some 700 instructions; in one pass the processor could not overlap
+/// one block's chain through the normal's square root and division with the next block's work,
+/// in two the first pass's blocks are short and independent (wet 4-5 % faster than one pass, and
+/// 2-3 % faster than chunks of 8). The sums and events are in list order, as in one pass.
 template <class Model, class State, class Domain, class Events>
 WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<double>& p,
                                           PairList<State>& list, const Domain& box, LaneStore& s,
                                           std::size_t begin, std::size_t end, double dt,
                                           Events& events) {
+  using Block = TangentialBlock8<Model>;
+  constexpr std::size_t chunk = 16;
   const LaneData data = lane_data(s);
   const LaneSink<true> out{data.f, data.t};
   const ShiftLanes8 shifts = shift_lanes8(data);
@@ -386,19 +428,36 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
   [[maybe_unused]] TurnLanes8 turns;
   if constexpr (rotating_domain<Domain>::value)
     turns = turn_lanes8(box);
+  Block q[chunk];
   std::size_t k = begin;
-  for (; k + 8 <= end; k += 8) {
-    if constexpr (rotating_domain<Domain>::value) {
-      bool seam = false;
-      for (std::size_t l = 0; l < 8; ++l)
-        seam |= pairs.image[k + l] != Domain::identity;
-      if (seam) {
-        seam_block8(model, p, list, box, data, shifts, turns, pairs, history, k, dt, events, out);
-        continue;
+  while (k + 8 <= end) {
+    const std::size_t blocks = std::min(chunk, (end - k) / 8);
+    for (std::size_t u = 0; u < blocks; ++u) {
+      const std::size_t kb = k + 8 * u;
+      if constexpr (rotating_domain<Domain>::value) {
+        bool seam = false;
+        for (std::size_t l = 0; l < 8; ++l)
+          seam |= pairs.image[kb + l] != Domain::identity;
+        if (seam) {
+          q[u].path = Block::seam;
+          continue;
+        }
+      }
+      tangential_prepare8<false>(model, data, shifts, nullptr, pairs, history, kb, q[u]);
+    }
+    for (std::size_t u = 0; u < blocks; ++u) {
+      const std::size_t kb = k + 8 * u;
+      if (q[u].path == Block::lanes)
+        tangential_finish8<false>(model, nullptr, pairs, history, kb, dt, q[u], out);
+      else if (q[u].path == Block::one_pair)
+        scalar_block(model, p, list, box, kb, kb + 8, dt, events, out);
+      else if constexpr (rotating_domain<Domain>::value) {
+        if (q[u].path == Block::seam)
+          seam_block8(model, p, list, box, data, shifts, turns, pairs, history, kb, dt, events,
+                      out);
       }
     }
-    tangential_block8<false>(model, p, list, box, data, shifts, nullptr, pairs, history, k, dt,
-                             events, out);
+    k += 8 * blocks;
   }
   if (k < end)
     lane_pairs_tangential(model, p, list, box, s, k, end, dt, events);
