@@ -311,19 +311,21 @@ public:
     if (resume)
       return;
     out_ << "t,gamma_g,phase,kinetic_energy,elastic_energy,liquid_films,liquid_pair_bridges,"
-            "liquid_wall_bridges,liquid_total,contacts,wet_contacts,torque_rotating_z\n";
+            "liquid_wall_bridges,liquid_total,contacts,wet_contacts,torque_rotating_z,"
+            "torque_carried_z\n";
     out_.precision(17);
   }
-  void row(const Cell& cell, const char* phase) {
+  void row(Cell& cell, const char* phase) {
     const Sim& sim = cell.sim;
     const auto b = sim.liquid().balance<Wet>(sim.neighbors().pairs(), sim.walls());
     const auto c = count_contacts(sim);
+    const double carried = cell.carried_torque_z();
     const double torque = sim.walls().loads<CylinderWall<>>()[0].torque[2] +
-                          sim.walls().loads<AnnulusWall<>>()[1].torque[2];
+                          sim.walls().loads<AnnulusWall<>>()[1].torque[2] + carried;
     out_ << sim.time() << ',' << (std::string(phase) == "shear" ? cell.global_shear() : 0.0) << ','
          << phase << ',' << kinetic_energy(sim.particles()) << ',' << cell.elastic_energy() << ','
          << b.films << ',' << b.pair_bridges << ',' << b.wall_bridges << ',' << b.total() << ','
-         << c.contacts << ',' << c.wet << ',' << torque << '\n';
+         << c.contacts << ',' << c.wet << ',' << torque << ',' << carried << '\n';
     out_.flush();
   }
 

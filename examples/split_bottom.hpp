@@ -224,6 +224,18 @@ struct Cell {
     }
   }
 
+  /// The z-torque of the free spheres' contacts on the carried bottom spheres: the bed's drag on
+  /// the rotating bottom, which reaches it through them (torque_from_free; 0 without them). The
+  /// carried spheres' contacts with the fixed ones at the split are left out.
+  double carried_torque_z() {
+    locate_carried();
+    std::vector<char> marked(sim.particles().size(), 0);
+    for (Index k : carried)
+      marked[k] = 1;
+    return torque_from_free(sim.model(), sim.particles(), sim.neighbors().pairs(), sim.domain(),
+                            marked)[2];
+  }
+
   std::size_t glued() const {
     std::size_t n = 0;
     for (auto m : sim.particles().motion)

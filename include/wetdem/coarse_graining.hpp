@@ -302,14 +302,8 @@ private:
     const bool touching = dist2 < (p.r[i] + p.r[j]) * (p.r[i] + p.r[j]);
     if (!touching && !Model::bonded(s))
       return;
-    const Contact<T> c =
-        pair_contact<Model::has_tangential>(p, dom, i, j, pairs.image[k], d, dist2, T(0));
-    // The normal force now, from a copy of the history (dt = 0: nothing advances).
-    auto copy = s;
-    ContactForce<T> f;
-    NoEvents none;
-    EventRecorder<NoEvents> rec{none, Index(k)};
-    model.evaluate(c, copy, f, rec);
+    Contact<T> c;
+    const ContactForce<T> f = pair_force_now(model, p, pairs, dom, k, d, dist2, c);
     const T dist = std::sqrt(dist2);
     const T volume = bridge_volume(model, s);
     const bool wet = volume > T(0);

@@ -55,6 +55,23 @@ template <class T> Vec3<T> contact_point(const Vec3<T>& x_i, const Contact<T>& c
   return x_i + (c.r_i - T(0.5) * c.overlap) * c.n;
 }
 
+/// Pair k's contact (d = image of x_j - x_i, dist2 = |d|^2) and its force as they are now,
+/// from a copy of its history: dt = 0, so no spring advances and no event is recorded. For
+/// measurements between steps (stresses, torques); the step itself uses evaluate_pairs.
+template <class Model, class T, class Domain>
+ContactForce<T> pair_force_now(const Model& model, const Particles<T>& p,
+                               const PairList<typename Model::state_type>& pairs, const Domain& dom,
+                               std::size_t k, const Vec3<T>& d, T dist2, Contact<T>& c) {
+  c = pair_contact<Model::has_tangential>(p, dom, pairs.i[k], pairs.j[k], pairs.image[k], d, dist2,
+                                          T(0));
+  auto copy = pairs.state[k];
+  ContactForce<T> f;
+  NoEvents none;
+  EventRecorder<NoEvents> rec{none, Index(k)};
+  model.evaluate(c, copy, f, rec);
+  return f;
+}
+
 namespace detail {
 
 /// What pair k adds to its particles: the force on i (j receives -from_image_vector(F)) and, for

@@ -10,6 +10,7 @@
 #include "contact.hpp"
 #include "contact_events.hpp"
 #include "contact_model.hpp"
+#include "contact_torque.hpp"
 #include "cylinder_wall.hpp"
 #include "diagnostics.hpp"
 #include "initial_liquid.hpp"

@@ -1,0 +1,161 @@
+// torque_from_free (contact_torque.hpp): the torque free spheres' contacts exert on a marked set
+// of kinematic spheres, checked against the torques the force kernel put on that set and against
+// the free spheres' change of angular momentum.
+//
+// Scene: four kinematic spheres on a ring about the z axis, turning with it (a boundary built of
+// particles, as a split-bottom cell's carried bottom), and free spheres thrown at them, two of
+// them touching each other; no gravity, no walls. With no damping the contact forces depend on
+// positions and the stored springs alone, so a force evaluated again from the history after a
+// step equals the step's own.
+
+#include "catch_compat.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include <wetdem/wetdem.hpp>
+
+using namespace wetdem;
+using V = Vec3<double>;
+
+namespace {
+
+constexpr double radius = 1e-3, density = 2000, omega = 20, ring = 5e-3;
+using Model = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
+using Scene = Simulation<Model, Box<>>;
+
+LinearViscoelastic<> undamped_normal() {
+  LinearViscoelastic<>::Params n;
+  n.stiffness = 120;
+  n.damping = 0;
+  return LinearViscoelastic<>(n);
+}
+
+/// Bridges of 30 nl form on contact and hold the thrown spheres to the ring.
+Model undamped_model() {
+  WillettCapillary<>::Params bridge;
+  bridge.formation_volume = 30e-12;
+  return Model(undamped_normal(), WillettCapillary<>(bridge),
+               SlidingFriction<>(SlidingFriction<>::for_normal(0.5, 120, 0)));
+}
+
+/// The scene, and in `marked` the flags of its kinematic spheres.
+Scene make_scene(std::vector<char>& marked) {
+  Scene::Params sp;
+  sp.gravity = V::Zero();
+  const double mass = density * 4.0 / 3.0 * pi<double> * radius * radius * radius;
+  sp.dt = undamped_normal().collision_time(mass / 2) / 50;
+  Scene sim(undamped_model(), sp);
+  auto& p = sim.particles();
+  auto add_ring = [&](int q) {
+    const double a = q * pi<double> / 2;
+    const V x(ring * std::cos(a), ring * std::sin(a), 0);
+    p.add(x, radius, density, Motion::kinematic, V(0, 0, omega).cross(x), V(0, 0, omega));
+  };
+  // Ring spheres stored before and after the free ones, so that pairs list them as i and as j.
+  add_ring(0);
+  add_ring(1);
+  for (int q = 0; q < 4; ++q) { // each aimed at a ring sphere, off centre, from outside
+    const double a = q * pi<double> / 2 + 0.15;
+    const V out(std::cos(a), std::sin(a), 0);
+    p.add((ring + 2.3 * radius) * out + V(0, 0, 0.3 * radius), radius, density, Motion::free,
+          -0.05 * out);
+  }
+  // A free pair already pressed together, on the path of the first ring sphere.
+  const V at(ring * std::cos(0.6), ring * std::sin(0.6), 0);
+  p.add(at + V(0, 0, 0.9 * radius), radius, density, Motion::free);
+  p.add(at + V(0, 0, 2.7 * radius), radius, density, Motion::free);
+  add_ring(2);
+  add_ring(3);
+  marked.assign(p.size(), 0);
+  for (std::size_t k = 0; k < p.size(); ++k)
+    marked[k] = p.motion[k] == Motion::kinematic;
+  return sim;
+}
+
+/// What the force kernel put on the marked spheres in the last step: sum of x f + t.
+V kernel_torque(const Particles<double>& p, const std::vector<char>& marked) {
+  V sum = V::Zero();
+  for (std::size_t k = 0; k < p.size(); ++k)
+    if (marked[k])
+      sum += p.x[k].cross(p.f[k]) + p.torque[k];
+  return sum;
+}
+
+/// Orbital plus spin angular momentum of the free spheres about the origin.
+V free_momentum(const Particles<double>& p) {
+  V L = V::Zero();
+  for (std::size_t k = 0; k < p.size(); ++k)
+    if (p.motion[k] == Motion::free)
+      L += p.m[k] * p.x[k].cross(p.v[k]) + p.inertia(Index(k)) * p.w[k];
+  return L;
+}
+
+double torque_now(const Scene& sim, const std::vector<char>& marked) {
+  return torque_from_free(sim.model(), sim.particles(), sim.neighbors().pairs(), sim.domain(),
+                          marked)[2];
+}
+
+} // namespace
+
+TEST_CASE("the torque from free spheres equals what the step put on the marked spheres",
+          "[torque]") {
+  std::vector<char> marked;
+  Scene sim = make_scene(marked);
+  double largest = 0;
+  int checked = 0;
+  for (int n = 0; n < 4000; ++n) {
+    sim.step();
+    const double kernel = kernel_torque(sim.particles(), marked)[2];
+    const double measured = torque_now(sim, marked);
+    largest = std::max(largest, std::abs(kernel));
+    if (kernel != 0) {
+      CHECK(std::abs(measured - kernel) <= 1e-9 * std::abs(kernel) + 1e-18);
+      ++checked;
+    }
+  }
+  CHECK(checked > 100);  // the throws hit the ring
+  CHECK(largest > 1e-6); // [N m]: a torque worth checking (contact forces of ~1e-3 N)
+}
+
+TEST_CASE("the torque from free spheres accounts for their change of angular momentum",
+          "[torque]") {
+  std::vector<char> marked;
+  Scene sim = make_scene(marked);
+  const double dt = sim.params().dt;
+  sim.step();
+  // Velocity Verlet changes L by dt (tau_n + tau_n+1) / 2 per step, with tau_n the torque on the
+  // free spheres from the forces of step n: minus the torque they exert on the ring.
+  const double L0 = free_momentum(sim.particles())[2];
+  double impulse = 0, before = torque_now(sim, marked), swing = 0;
+  for (int n = 0; n < 4000; ++n) {
+    sim.step();
+    const double now = torque_now(sim, marked);
+    impulse -= 0.5 * dt * (before + now);
+    before = now;
+    swing = std::max(swing, std::abs(impulse));
+  }
+  const double dL = free_momentum(sim.particles())[2] - L0;
+  REQUIRE(swing > 1e-9); // [N m s]: the ring did turn the free spheres
+  INFO("dL " << dL << " impulse " << impulse << " swing " << swing);
+  CHECK(std::abs(dL - impulse) <= 1e-7 * swing);
+}
+
+TEST_CASE("torque_from_free refuses flags that do not match the particles", "[torque]") {
+  std::vector<char> marked;
+  Scene sim = make_scene(marked);
+  marked.pop_back();
+  CHECK_THROWS_WITH(torque_now(sim, marked), Has("marked.size()"));
+}
+
+TEST_CASE("torque_from_free leaves out contacts with spheres that are not free", "[torque]") {
+  std::vector<char> marked;
+  Scene sim = make_scene(marked);
+  // A fixed sphere inside the ring, pressed against the ring sphere at azimuth 0, which slides
+  // past it; the thrown spheres are still on their way.
+  sim.particles().add(V(ring - 1.9 * radius, 0, 0), radius, density, Motion::fixed);
+  marked.push_back(0);
+  sim.step();
+  CHECK(std::abs(kernel_torque(sim.particles(), marked)[2]) > 1e-9);
+  CHECK(torque_now(sim, marked) == 0.0);
+}
