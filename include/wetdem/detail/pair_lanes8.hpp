@@ -412,7 +412,7 @@ seam_block8(const Model& model, const Particles<double>& p, PairList<State>& lis
 /// one-pair path). A block is some 700 instructions; in one pass the processor could not overlap
 /// one block's chain through the normal's square root and division with the next block's work,
 /// in two the first pass's blocks are short and independent (wet 4-5 % faster than one pass, and
-/// 2-3 % faster than chunks of 8). The sums and events are in list order, as in one pass.
+/// 1-2 % faster than chunks of 8). The sums and events are in list order, as in one pass.
 template <class Model, class State, class Domain, class Events>
 WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<double>& p,
                                           PairList<State>& list, const Domain& box, LaneStore& s,
