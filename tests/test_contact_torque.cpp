@@ -3,13 +3,14 @@
 // the free spheres' change of angular momentum.
 //
 // Scene: four kinematic spheres on a ring about the z axis, turning with it (a boundary built of
-// particles, as a split-bottom cell's carried bottom), and free spheres thrown at them, two of
-// them touching each other; no gravity, no walls. With no damping the contact forces depend on
-// positions and the stored springs alone, so a force evaluated again from the history after a
-// step equals the step's own.
+// particles, as a split-bottom cell's carried bottom), four free spheres thrown slowly at them
+// and held there by the bridges that form on contact, and a free pair pressed together; no
+// gravity, no walls. With no damping the contact forces depend on positions and the stored
+// springs alone, so a force evaluated again from the history after a step equals the step's own.
 
 #include "catch_compat.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
