@@ -2,11 +2,12 @@
 // of kinematic spheres, checked against the torques the force kernel put on that set and against
 // the free spheres' change of angular momentum.
 //
-// Scene: four kinematic spheres on a ring about the z axis, turning with it (a boundary built of
-// particles, as a split-bottom cell's carried bottom), four free spheres thrown slowly at them
-// and held there by the bridges that form on contact, and a free pair pressed together; no
-// gravity, no walls. With no damping the contact forces depend on positions and the stored
-// springs alone, so a force evaluated again from the history after a step equals the step's own.
+// Scene: four kinematic spheres on a ring about the z axis, set moving as the ring would turn (a
+// boundary built of particles, as a split-bottom cell's carried bottom), four free spheres thrown
+// slowly at them and held there by the bridges that form on contact, and a free pair pressed
+// together; no gravity, no walls. With no damping the contact forces depend on positions and the
+// stored springs alone, so a force evaluated again from the history after a step equals the step's
+// own.
 
 #include "catch_compat.hpp"
 
@@ -24,6 +25,7 @@ namespace {
 constexpr double radius = 1e-3, density = 2000, omega = 20, ring = 5e-3;
 using Model = ContactModel<LinearViscoelastic<>, WillettCapillary<>, SlidingFriction<>>;
 using Scene = Simulation<Model, Box<>>;
+using WedgeScene = Simulation<Model, Wedge<>>;
 
 LinearViscoelastic<> undamped_normal() {
   LinearViscoelastic<>::Params n;
@@ -40,37 +42,67 @@ Model undamped_model() {
                SlidingFriction<>(SlidingFriction<>::for_normal(0.5, 120, 0)));
 }
 
-/// The scene, and in `marked` the flags of its kinematic spheres.
-Scene make_scene(std::vector<char>& marked) {
-  Scene::Params sp;
+template <class S> typename S::Params scene_params() {
+  typename S::Params sp;
   sp.gravity = V::Zero();
   const double mass = density * 4.0 / 3.0 * pi<double> * radius * radius * radius;
   sp.dt = undamped_normal().collision_time(mass / 2) / 50;
-  Scene sim(undamped_model(), sp);
+  return sp;
+}
+
+/// A ring sphere at azimuth a, moving as the ring turns (at first: kinematic spheres keep their
+/// velocity, so they drift along the tangent).
+void add_ring_sphere(Particles<double>& p, double a) {
+  const V x(ring * std::cos(a), ring * std::sin(a), 0);
+  p.add(x, radius, density, Motion::kinematic, V(0, 0, omega).cross(x), V(0, 0, omega));
+}
+
+/// A free sphere outside the ring at azimuth a, thrown slowly inwards.
+void add_thrown_sphere(Particles<double>& p, double a) {
+  const V out(std::cos(a), std::sin(a), 0);
+  p.add((ring + 2.3 * radius) * out + V(0, 0, 0.3 * radius), radius, density, Motion::free,
+        -0.05 * out);
+}
+
+std::vector<char> kinematic_flags(const Particles<double>& p) {
+  std::vector<char> marked(p.size(), 0);
+  for (std::size_t k = 0; k < p.size(); ++k)
+    marked[k] = p.motion[k] == Motion::kinematic;
+  return marked;
+}
+
+/// The scene, and in `marked` the flags of its kinematic spheres.
+Scene make_scene(std::vector<char>& marked) {
+  Scene sim(undamped_model(), scene_params<Scene>());
   auto& p = sim.particles();
-  auto add_ring = [&](int q) {
-    const double a = q * pi<double> / 2;
-    const V x(ring * std::cos(a), ring * std::sin(a), 0);
-    p.add(x, radius, density, Motion::kinematic, V(0, 0, omega).cross(x), V(0, 0, omega));
-  };
+  auto add_ring = [&](int q) { add_ring_sphere(p, q * pi<double> / 2); };
   // Ring spheres stored before and after the free ones, so that pairs list them as i and as j.
   add_ring(0);
   add_ring(1);
-  for (int q = 0; q < 4; ++q) { // each aimed at a ring sphere, off centre, from outside
-    const double a = q * pi<double> / 2 + 0.15;
-    const V out(std::cos(a), std::sin(a), 0);
-    p.add((ring + 2.3 * radius) * out + V(0, 0, 0.3 * radius), radius, density, Motion::free,
-          -0.05 * out);
-  }
+  for (int q = 0; q < 4; ++q) // each aimed at a ring sphere, off centre
+    add_thrown_sphere(p, q * pi<double> / 2 + 0.15);
   // A free pair already pressed together, on the path of the first ring sphere.
   const V at(ring * std::cos(0.6), ring * std::sin(0.6), 0);
   p.add(at + V(0, 0, 0.9 * radius), radius, density, Motion::free);
   p.add(at + V(0, 0, 2.7 * radius), radius, density, Motion::free);
   add_ring(2);
   add_ring(3);
-  marked.assign(p.size(), 0);
-  for (std::size_t k = 0; k < p.size(); ++k)
-    marked[k] = p.motion[k] == Motion::kinematic;
+  marked = kinematic_flags(p);
+  return sim;
+}
+
+/// A 90 degree wedge with a ring sphere on either side of the seam and a sphere thrown from just
+/// inside the seam, which meets one of them across it (a rotated image) and the other directly;
+/// a second thrown sphere meets the first ring sphere from its own side.
+WedgeScene make_wedge_scene(std::vector<char>& marked) {
+  const double angle = pi<double> / 2;
+  WedgeScene sim(undamped_model(), scene_params<WedgeScene>(), Wedge<>(angle));
+  auto& p = sim.particles();
+  add_thrown_sphere(p, angle - 0.02);
+  add_ring_sphere(p, 0.15);
+  add_thrown_sphere(p, 0.45);
+  add_ring_sphere(p, angle - 0.3);
+  marked = kinematic_flags(p);
   return sim;
 }
 
@@ -92,17 +124,14 @@ V free_momentum(const Particles<double>& p) {
   return L;
 }
 
-double torque_now(const Scene& sim, const std::vector<char>& marked) {
+template <class S> double torque_now(const S& sim, const std::vector<char>& marked) {
   return torque_from_free(sim.model(), sim.particles(), sim.neighbors().pairs(), sim.domain(),
                           marked)[2];
 }
 
-} // namespace
-
-TEST_CASE("the torque from free spheres equals what the step put on the marked spheres",
-          "[torque]") {
-  std::vector<char> marked;
-  Scene sim = make_scene(marked);
+/// Steps the scene and checks, after every step, the torque from the free spheres against what
+/// the kernel put on the marked ones; returns the number of steps with a torque.
+template <class S> int check_against_kernel(S& sim, const std::vector<char>& marked) {
   double largest = 0;
   int checked = 0;
   for (int n = 0; n < 4000; ++n) {
@@ -113,10 +142,27 @@ TEST_CASE("the torque from free spheres equals what the step put on the marked s
     if (kernel != 0) {
       CHECK(std::abs(measured - kernel) <= 1e-9 * std::abs(kernel) + 1e-18);
       ++checked;
+    } else {
+      CHECK(measured == 0.0);
     }
   }
-  CHECK(checked > 100);  // the throws hit the ring
   CHECK(largest > 1e-6); // [N m]: a torque worth checking (contact forces of ~1e-3 N)
+  return checked;
+}
+
+} // namespace
+
+TEST_CASE("the torque from free spheres equals what the step put on the marked spheres",
+          "[torque]") {
+  std::vector<char> marked;
+  Scene sim = make_scene(marked);
+  CHECK(check_against_kernel(sim, marked) > 100); // the throws hit the ring
+}
+
+TEST_CASE("the torque from free spheres is the kernel's across a wedge's seam", "[torque]") {
+  std::vector<char> marked;
+  WedgeScene sim = make_wedge_scene(marked);
+  CHECK(check_against_kernel(sim, marked) > 100);
 }
 
 TEST_CASE("the torque from free spheres accounts for their change of angular momentum",

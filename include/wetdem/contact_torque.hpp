@@ -26,7 +26,7 @@ Vec3<T> torque_from_free(const Model& model, const Particles<T>& p,
                          const PairList<typename Model::state_type>& pairs, const Domain& dom,
                          const std::vector<char>& marked) {
   if (marked.size() != p.size())
-    detail::invalid("marked.size()", marked.size(), "the particle count");
+    detail::invalid("marked.size()", marked.size(), "equal to the particle count");
   Vec3<T> torque = Vec3<T>::Zero();
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const Index i = pairs.i[k], j = pairs.j[k];

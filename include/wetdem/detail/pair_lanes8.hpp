@@ -286,7 +286,7 @@ template <bool Turned, class Model, class State>
 WETDEM_AVX512 WETDEM_INLINE void
 tangential_prepare8(const Model& model, const LaneData& data, const ShiftLanes8& shifts,
                     [[maybe_unused]] const TurnLanes8* turns, const ListData& pairs, State* history,
-                    std::size_t k, TangentialBlock8<Model>& q) {
+                    std::size_t k, double dt, TangentialBlock8<Model>& q) {
   using Block = TangentialBlock8<Model>;
   const Lane8 zero = lane8(0.0), half = lane8(0.5);
   const LaneBlock8 b = lane_block8(pairs, k);
@@ -336,6 +336,7 @@ tangential_prepare8(const Model& model, const LaneData& data, const ShiftLanes8&
   }
   c.vrel = {dv.x + turn.x, dv.y + turn.y, dv.z + turn.z};
   c.vn = lane_dot8(c.vrel, c.n);
+  c.dt = lane8(dt);
   Model::load_lanes8(q.ls, st);
   q.touch = lanes_greater(c.overlap, zero);
   q.path =
@@ -347,11 +348,10 @@ tangential_prepare8(const Model& model, const LaneData& data, const ShiftLanes8&
 template <bool Turned, class Model, class State>
 WETDEM_AVX512 WETDEM_INLINE void
 tangential_finish8(const Model& model, [[maybe_unused]] const TurnLanes8* turns,
-                   const ListData& pairs, State* history, std::size_t k, double dt,
-                   TangentialBlock8<Model>& q, const LaneSink<true>& out) {
+                   const ListData& pairs, State* history, std::size_t k, TangentialBlock8<Model>& q,
+                   const LaneSink<true>& out) {
   const Lane8 zero = lane8(0.0), half = lane8(0.5);
-  LaneContact8& c = q.c;
-  c.dt = lane8(dt);
+  const LaneContact8& c = q.c;
   const Mask8 keep = q.keep;
   State* st[8];
   for (std::size_t l = 0; l < 8; ++l)
@@ -398,9 +398,9 @@ seam_block8(const Model& model, const Particles<double>& p, PairList<State>& lis
             double dt, Events& events, const LaneSink<true>& out) {
   using Block = TangentialBlock8<Model>;
   Block q;
-  tangential_prepare8<true>(model, data, shifts, &turns, pairs, history, k, q);
+  tangential_prepare8<true>(model, data, shifts, &turns, pairs, history, k, dt, q);
   if (q.path == Block::lanes)
-    tangential_finish8<true>(model, &turns, pairs, history, k, dt, q, out);
+    tangential_finish8<true>(model, &turns, pairs, history, k, q, out);
   else if (q.path == Block::one_pair)
     scalar_block(model, p, list, box, k, k + 8, dt, events, out);
 }
@@ -443,12 +443,12 @@ WETDEM_AVX512 void lane_pairs_tangential8(const Model model, const Particles<dou
           continue;
         }
       }
-      tangential_prepare8<false>(model, data, shifts, nullptr, pairs, history, kb, q[u]);
+      tangential_prepare8<false>(model, data, shifts, nullptr, pairs, history, kb, dt, q[u]);
     }
     for (std::size_t u = 0; u < blocks; ++u) {
       const std::size_t kb = k + 8 * u;
       if (q[u].path == Block::lanes)
-        tangential_finish8<false>(model, nullptr, pairs, history, kb, dt, q[u], out);
+        tangential_finish8<false>(model, nullptr, pairs, history, kb, q[u], out);
       else if (q[u].path == Block::one_pair)
         scalar_block(model, p, list, box, kb, kb + 8, dt, events, out);
       else if constexpr (rotating_domain<Domain>::value) {
