@@ -133,6 +133,11 @@ struct has_lane_check8<L, std::void_t<decltype(void(std::declval<const L&>().lan
                               std::declval<const LaneContact8&>(),
                               std::declval<const typename L::lane_state8&>(), Mask8(0))))>>
     : std::true_type {};
+template <class L, class = void> struct has_lane_bonded8 : std::false_type {};
+template <class L>
+struct has_lane_bonded8<L, std::void_t<decltype(Mask8(
+                               L::bonded_lanes8(std::declval<const typename L::lane_state8&>())))>>
+    : std::true_type {};
 template <class L, class = void> struct has_lane_normal8 : std::false_type {};
 template <class L>
 struct has_lane_normal8<L, std::void_t<decltype(std::declval<const L&>().normal_force(
@@ -141,6 +146,7 @@ struct has_lane_normal8<L, std::void_t<decltype(std::declval<const L&>().normal_
     : std::true_type {};
 #else
 template <class L> struct has_lanes8 : std::false_type {};
+template <class L> struct has_lane_bonded8 : std::false_type {};
 template <class L> struct has_lane_normal8 : std::false_type {};
 #endif
 
@@ -205,6 +211,12 @@ public:
   static constexpr bool lanes8_tangential =
       lanes_tangential && (detail::has_lanes8<Laws>::value && ...);
   using lane_state8 = std::tuple<typename detail::lane_state8_of<Laws>::type...>;
+  /// Whether bonded() can be read off eight contacts' loaded history (every law that bonds has
+  /// `static detail::Mask8 bonded_lanes8(const lane_state8&)`), so the eight-pair kernel loads
+  /// the history once instead of testing each pair's first.
+  static constexpr bool lanes8_bonded =
+      can_bond &&
+      ((!detail::has_bonded<Laws>::value || detail::has_lane_bonded8<Laws>::value) && ...);
 
   ContactModel() = default;
   explicit ContactModel(Laws... laws) : laws_(std::move(laws)...) {}
@@ -315,6 +327,10 @@ public:
   WETDEM_AVX512 detail::Mask8 lanes_need_scalar8(const detail::LaneContact8& c,
                                                  const lane_state8& ls, detail::Mask8 touch) const {
     return check8_impl(c, ls, touch, std::index_sequence_for<Laws...>{});
+  }
+  /// bonded() of eight contacts from their loaded history (where lanes8_bonded), bit l for lane l.
+  WETDEM_AVX512 static detail::Mask8 bonded_lanes8(const lane_state8& ls) {
+    return bonded8_impl(ls, std::index_sequence_for<Laws...>{});
   }
 #endif
 
@@ -453,6 +469,18 @@ private:
                                  detail::LaneForce8& f, detail::Mask8 touch,
                                  std::index_sequence<I...>) const {
     (std::get<I>(laws_).lanes8(c, std::get<I>(ls), f, touch), ...);
+  }
+  template <std::size_t I> WETDEM_AVX512 static int bonded8_one(const lane_state8& ls) {
+    using L = std::tuple_element_t<I, std::tuple<Laws...>>;
+    if constexpr (detail::has_lane_bonded8<L>::value)
+      return L::bonded_lanes8(std::get<I>(ls));
+    else
+      return 0;
+  }
+  template <std::size_t... I>
+  WETDEM_AVX512 static detail::Mask8 bonded8_impl(const lane_state8& ls,
+                                                  std::index_sequence<I...>) {
+    return detail::Mask8((bonded8_one<I>(ls) | ... | 0));
   }
   template <std::size_t I>
   WETDEM_AVX512 int check8_one(const detail::LaneContact8& c, const lane_state8& ls,

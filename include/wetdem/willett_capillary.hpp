@@ -202,6 +202,10 @@ public:
     ls.f_max = detail::lanes_from([&](int l) { return s[l]->f_max; });
   }
   static void store_lanes8(const lane_state8&, state_type* const[8], int) {}
+  /// bonded() lane by lane (rupture >= 0, false for NaN as in the scalar test).
+  WETDEM_AVX512 static detail::Mask8 bonded_lanes8(const lane_state8& ls) {
+    return detail::lanes_at_least(ls.rupture, detail::lane8(0.0));
+  }
   WETDEM_AVX512 detail::Mask8 lanes_need_scalar8(const detail::LaneContact8& c,
                                                  const lane_state8& ls, detail::Mask8 touch) const {
     const detail::Mask8 bonded = detail::lanes_at_least(ls.rupture, detail::lane8(0.0));

@@ -300,9 +300,14 @@ tangential_prepare8(const Model& model, const LaneData& data, const ShiftLanes8&
   }
   State* st[8];
   int bonded = 0;
-  for (std::size_t l = 0; l < 8; ++l) {
+  for (std::size_t l = 0; l < 8; ++l)
     st[l] = history + k + l;
-    bonded |= int(Model::bonded(*st[l])) << l;
+  if constexpr (Model::lanes8_bonded) { // the history loaded once, the bonds read off it
+    Model::load_lanes8(q.ls, st);
+    bonded = Model::bonded_lanes8(q.ls);
+  } else {
+    for (std::size_t l = 0; l < 8; ++l)
+      bonded |= int(Model::bonded(*st[l])) << l;
   }
   const Lane8 d2 = lane_dot8(g.d, g.d), act = g.act;
   q.keep = Mask8(_mm512_cmp_pd_mask(d2, act * act, _CMP_NGE_UQ) | bonded);
@@ -337,7 +342,8 @@ tangential_prepare8(const Model& model, const LaneData& data, const ShiftLanes8&
   c.vrel = {dv.x + turn.x, dv.y + turn.y, dv.z + turn.z};
   c.vn = lane_dot8(c.vrel, c.n);
   c.dt = lane8(dt);
-  Model::load_lanes8(q.ls, st);
+  if constexpr (!Model::lanes8_bonded)
+    Model::load_lanes8(q.ls, st);
   q.touch = lanes_greater(c.overlap, zero);
   q.path =
       (q.keep & model.lanes_need_scalar8(c, q.ls, q.touch)) != 0 ? Block::one_pair : Block::lanes;
