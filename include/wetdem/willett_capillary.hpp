@@ -208,7 +208,7 @@ public:
   }
   WETDEM_AVX512 detail::Mask8 lanes_need_scalar8(const detail::LaneContact8& c,
                                                  const lane_state8& ls, detail::Mask8 touch) const {
-    const detail::Mask8 bonded = detail::lanes_at_least(ls.rupture, detail::lane8(0.0));
+    const detail::Mask8 bonded = bonded_lanes8(ls);
     const detail::Mask8 beyond =
         p_.taper > T(0) ? detail::Mask8(0xFF) : detail::lanes_greater(-c.overlap, ls.rupture);
     return detail::Mask8((~bonded & touch) | (~touch & bonded & beyond));
@@ -217,7 +217,7 @@ public:
                             detail::Mask8 touch) const {
     using detail::Lane8;
     const Lane8 one = detail::lane8(1.0), f_max = ls.f_max;
-    const detail::Mask8 bonded = detail::lanes_at_least(ls.rupture, detail::lane8(0.0));
+    const detail::Mask8 bonded = bonded_lanes8(ls);
     Lane8 pull = f_max;
     if ((~touch & bonded) != 0) {
       const Lane8 sn = -c.overlap * ls.scale;
