@@ -37,6 +37,8 @@
 #include "detail/simd.hpp"
 #include "lanes.hpp"
 
+WETDEM_NO_CONTRACTION_BEGIN
+
 namespace wetdem {
 
 namespace detail {
@@ -502,3 +504,5 @@ private:
 };
 
 } // namespace wetdem
+
+WETDEM_NO_CONTRACTION_END

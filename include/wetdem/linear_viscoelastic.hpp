@@ -13,6 +13,8 @@
 #include "detail/validate.hpp"
 #include "lanes.hpp"
 
+WETDEM_NO_CONTRACTION_BEGIN
+
 namespace wetdem {
 
 template <class T = double> class LinearViscoelastic {
@@ -134,3 +136,5 @@ private:
 };
 
 } // namespace wetdem
+
+WETDEM_NO_CONTRACTION_END

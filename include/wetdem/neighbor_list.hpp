@@ -28,6 +28,8 @@
 #include "detail/validate.hpp"
 #include "particles.hpp"
 
+WETDEM_NO_CONTRACTION_BEGIN
+
 namespace wetdem {
 
 namespace detail {
@@ -764,10 +766,11 @@ private:
       const __m512d xu = _mm512_set1_pd(sx[u]), yu = _mm512_set1_pd(sy[u]);
       const __m512d zu = _mm512_set1_pd(sz[u]), ru = _mm512_set1_pd(sr[u]);
       // Slots q .. q + 7 (fewer at the run's end: nothing past it is read) within reach of u.
-      auto near8 = [&](std::size_t q) {
+      auto near8 = [&](std::size_t q) WETDEM_AVX512_LAMBDA {
         const std::size_t m = std::min<std::size_t>(8, run.end - q);
         const __mmask8 live = __mmask8((1u << m) - 1u);
-        auto at = [&](const double* a) { return _mm512_maskz_loadu_pd(live, a + q); };
+        auto at = [&](const double* a)
+                      WETDEM_AVX512_LAMBDA { return _mm512_maskz_loadu_pd(live, a + q); };
         const __m512d dx = _mm512_sub_pd(_mm512_add_pd(at(sx), hx), xu);
         const __m512d dy = _mm512_sub_pd(_mm512_add_pd(at(sy), hy), yu);
         const __m512d dz = _mm512_sub_pd(_mm512_add_pd(at(sz), hz), zu);
@@ -909,3 +912,5 @@ private:
 };
 
 } // namespace wetdem
+
+WETDEM_NO_CONTRACTION_END

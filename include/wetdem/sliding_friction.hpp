@@ -16,6 +16,8 @@
 #include "detail/simd.hpp"
 #include "detail/validate.hpp"
 
+WETDEM_NO_CONTRACTION_BEGIN
+
 namespace wetdem {
 
 /// Which normal force limits the tangential force.
@@ -231,3 +233,5 @@ private:
 };
 
 } // namespace wetdem
+
+WETDEM_NO_CONTRACTION_END

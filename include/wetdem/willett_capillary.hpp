@@ -25,6 +25,8 @@
 #include "detail/simd.hpp"
 #include "detail/validate.hpp"
 
+WETDEM_NO_CONTRACTION_BEGIN
+
 namespace wetdem {
 
 /// Which radius scales the separation in S* = S sqrt(r / V_b).
@@ -246,3 +248,5 @@ private:
 };
 
 } // namespace wetdem
+
+WETDEM_NO_CONTRACTION_END

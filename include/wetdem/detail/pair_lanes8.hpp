@@ -11,6 +11,8 @@
 
 #include "pair_lanes.hpp"
 
+WETDEM_NO_CONTRACTION_BEGIN
+
 #if WETDEM_HAS_LANES512
 namespace wetdem::detail {
 
@@ -478,3 +480,5 @@ void lane_kernel(const Model& model, const Particles<double>& p, PairList<State>
 
 } // namespace wetdem::detail
 #endif
+
+WETDEM_NO_CONTRACTION_END

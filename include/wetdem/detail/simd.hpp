@@ -20,14 +20,31 @@
 #define WETDEM_HAS_LANES 0
 #endif
 
-// The eight-pair kernel in AVX-512 registers: GCC only (its `optimize` attribute keeps FMA
-// contraction off in the functions compiled for AVX-512, which imply FMA; Clang takes the four-pair
-// kernel), unless WETDEM_NO_LANES512 is defined.
-#if WETDEM_HAS_LANES && defined(__GNUC__) && !defined(__clang__) && !defined(WETDEM_NO_LANES512)
+// The eight-pair kernel in AVX-512 registers, unless WETDEM_NO_LANES512 is defined. AVX-512F
+// implies FMA, and a fused a * b + c rounds once where the scalar code rounds twice, so the
+// functions compiled for it must not contract: GCC's `optimize` attribute says so per function;
+// Clang (which contracts within an expression by default) takes a pragma instead, and the headers
+// that hold such functions put their code between WETDEM_NO_CONTRACTION_BEGIN and _END, which
+// restore the includer's setting after them.
+#if WETDEM_HAS_LANES && !defined(WETDEM_NO_LANES512)
 #define WETDEM_HAS_LANES512 1
+#if defined(__clang__)
+#define WETDEM_AVX512 __attribute__((target("avx512f")))
+// A lambda inside such a function: Clang compiles it for the translation unit's target unless
+// told (GCC gives it the function's).
+#define WETDEM_AVX512_LAMBDA __attribute__((target("avx512f")))
+#define WETDEM_NO_CONTRACTION_BEGIN _Pragma("float_control(push)") _Pragma("clang fp contract(off)")
+#define WETDEM_NO_CONTRACTION_END _Pragma("float_control(pop)")
+#else
 #define WETDEM_AVX512 __attribute__((target("avx512f"), optimize("fp-contract=off")))
+#define WETDEM_AVX512_LAMBDA
+#endif
 #else
 #define WETDEM_HAS_LANES512 0
+#endif
+#ifndef WETDEM_NO_CONTRACTION_BEGIN
+#define WETDEM_NO_CONTRACTION_BEGIN
+#define WETDEM_NO_CONTRACTION_END
 #endif
 
 namespace wetdem::detail {
@@ -70,6 +87,7 @@ inline bool cpu_has_avx() {
 #endif
 
 #if WETDEM_HAS_LANES512
+WETDEM_NO_CONTRACTION_BEGIN
 /// True when this processor (and its operating system) runs AVX-512F (asked once).
 inline bool cpu_has_avx512() {
   static const bool yes = __builtin_cpu_supports("avx512f");
@@ -143,15 +161,23 @@ inline constexpr std::size_t lo8[4] = {0, 1, 4, 5}, hi8[4] = {2, 3, 6, 7};
 WETDEM_AVX512 WETDEM_INLINE Lane8 join(__m256d low, __m256d high) {
   return _mm512_mask_broadcast_f64x4(_mm512_castpd256_pd512(low), Mask8(0xF0), high);
 }
-/// Elements of a (0-7) and b (8-15) by index. The permutes are written this way, not with the
-/// unpack and shuffle intrinsics, whose GCC 12 forms warn under -Wall (-Wmaybe-uninitialized
-/// on their undefined pass-through operand); GCC picks the same instructions.
-typedef long long Pick8 __attribute__((vector_size(64)));
-WETDEM_AVX512 WETDEM_INLINE Lane8 pick(Lane8 a, Lane8 b, Pick8 index) {
-  return __builtin_shuffle(a, b, index);
+/// Elements of a (0-7) and b (8-15) by the indices I. The permutes are written this way, not
+/// with the unpack and shuffle intrinsics, whose GCC 12 forms warn under -Wall
+/// (-Wmaybe-uninitialized on their undefined pass-through operand); the compilers pick the same
+/// instructions.
+template <int... I> struct Pick8 {};
+template <int... I> WETDEM_AVX512 WETDEM_INLINE Lane8 pick(Lane8 a, Lane8 b, Pick8<I...>) {
+#if defined(__clang__)
+  return __builtin_shufflevector(a, b, I...);
+#else
+  typedef long long Index8 __attribute__((vector_size(64)));
+  return __builtin_shuffle(a, b, Index8{I...});
+#endif
 }
-inline constexpr Pick8 unpack_lo{0, 8, 2, 10, 4, 12, 6, 14}, unpack_hi{1, 9, 3, 11, 5, 13, 7, 15};
-inline constexpr Pick8 even_pairs{0, 1, 4, 5, 8, 9, 12, 13}, odd_pairs{2, 3, 6, 7, 10, 11, 14, 15};
+inline constexpr Pick8<0, 8, 2, 10, 4, 12, 6, 14> unpack_lo{};
+inline constexpr Pick8<1, 9, 3, 11, 5, 13, 7, 15> unpack_hi{};
+inline constexpr Pick8<0, 1, 4, 5, 8, 9, 12, 13> even_pairs{};
+inline constexpr Pick8<2, 3, 6, 7, 10, 11, 14, 15> odd_pairs{};
 /// Four registers of two records each (as lo8/hi8) into lanes: element e of pair l to lane l of
 /// r[e].
 WETDEM_AVX512 WETDEM_INLINE void transpose8(Lane8 r[4]) {
@@ -164,7 +190,8 @@ WETDEM_AVX512 WETDEM_INLINE void transpose8(Lane8 r[4]) {
 }
 /// The inverse of transpose8.
 WETDEM_AVX512 WETDEM_INLINE void untranspose8(Lane8 r[4]) {
-  constexpr Pick8 first{0, 1, 8, 9, 2, 3, 10, 11}, second{4, 5, 12, 13, 6, 7, 14, 15};
+  constexpr Pick8<0, 1, 8, 9, 2, 3, 10, 11> first{};
+  constexpr Pick8<4, 5, 12, 13, 6, 7, 14, 15> second{};
   const Lane8 lo01 = pick(r[0], r[2], first), lo23 = pick(r[0], r[2], second);
   const Lane8 hi01 = pick(r[1], r[3], first), hi23 = pick(r[1], r[3], second);
   r[0] = pick(lo01, hi01, unpack_lo);
@@ -200,15 +227,71 @@ WETDEM_AVX512 WETDEM_INLINE void lanes_to_records3(Lane8 r[4], double* const rec
       _mm512_mask_storeu_pd(half_back(rec[hi8[t]]), Mask8(0x70), r[t]);
   }
 }
-/// A law's (or model's) normal_force on eight lanes, through its template form on
-/// Lanes<double, 8> (lanes.hpp), which GCC compiles to the same 512-bit operations.
+/// Eight lanes as the number type of a law's template form (lanes.hpp: +, -, *, / and
+/// lane_max, with doubles mixed in): Lanes<double, 8> whose operators are one vector operation
+/// each, through the compilers' vector type. Clang compiled the element loops of
+/// Lanes<double, 8> into 128-bit pieces with horizontal adds (its dry kernel 5.04 ns per contact;
+/// 3.87 with this type, GCC's 4.13 in the same minutes); GCC gives both forms the same
+/// arithmetic. Plain functions on a plain array (no vector crosses a call), so that a law's
+/// template, compiled for the translation unit's target, may call them; they become AVX-512
+/// instructions once inlined into the kernel.
+struct LaneNumber8 {
+  double v[8];
+  LaneNumber8() = default;
+  WETDEM_INLINE LaneNumber8(double a) {
+    for (double& e : v)
+      e = a;
+  }
+};
+typedef double Vector8 __attribute__((vector_size(64), aligned(8)));
+#define WETDEM_LANE_NUMBER8_OP(op)                                                                 \
+  WETDEM_INLINE LaneNumber8 operator op(const LaneNumber8& a, const LaneNumber8& b) {              \
+    Vector8 x, y;                                                                                  \
+    __builtin_memcpy(&x, a.v, sizeof x);                                                           \
+    __builtin_memcpy(&y, b.v, sizeof y);                                                           \
+    x = x op y;                                                                                    \
+    LaneNumber8 r;                                                                                 \
+    __builtin_memcpy(r.v, &x, sizeof x);                                                           \
+    return r;                                                                                      \
+  }                                                                                                \
+  WETDEM_INLINE LaneNumber8 operator op(double a, const LaneNumber8& b) {                          \
+    return LaneNumber8(a) op b;                                                                    \
+  }                                                                                                \
+  WETDEM_INLINE LaneNumber8 operator op(const LaneNumber8& a, double b) {                          \
+    return a op LaneNumber8(b);                                                                    \
+  }
+WETDEM_LANE_NUMBER8_OP(+)
+WETDEM_LANE_NUMBER8_OP(-)
+WETDEM_LANE_NUMBER8_OP(*)
+WETDEM_LANE_NUMBER8_OP(/)
+#undef WETDEM_LANE_NUMBER8_OP
+WETDEM_INLINE LaneNumber8 operator-(const LaneNumber8& a) {
+  Vector8 x;
+  __builtin_memcpy(&x, a.v, sizeof x);
+  x = -x;
+  LaneNumber8 r;
+  __builtin_memcpy(r.v, &x, sizeof x);
+  return r;
+}
+/// (a < b) ? b : a lane by lane, as lane_max.
+WETDEM_INLINE LaneNumber8 lane_max(const LaneNumber8& a, const LaneNumber8& b) {
+  Vector8 x, y;
+  __builtin_memcpy(&x, a.v, sizeof x);
+  __builtin_memcpy(&y, b.v, sizeof y);
+  x = x < y ? y : x;
+  LaneNumber8 r;
+  __builtin_memcpy(r.v, &x, sizeof x);
+  return r;
+}
+/// A law's (or model's) normal_force on eight lanes, through its template form.
 template <class Law>
 WETDEM_AVX512 WETDEM_INLINE Lane8 normal_force8(const Law& law, Lane8 overlap, Lane8 rate) {
-  Lanes<double, 8> a, b;
+  LaneNumber8 a, b;
   _mm512_storeu_pd(a.v, overlap);
   _mm512_storeu_pd(b.v, rate);
   return _mm512_loadu_pd(law.normal_force(a, b).v);
 }
+WETDEM_NO_CONTRACTION_END
 #endif
 
 /// Whether the pair kernel may take its eight-pair form, and the neighbour search its eight-slot
