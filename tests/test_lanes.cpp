@@ -389,6 +389,45 @@ TEST_CASE("a gravity component of -0 leaves no -0 in the forces", "[lanes]") {
   CHECK_FALSE(std::signbit(p.f[0][0]));
 }
 
+#if WETDEM_HAS_LANES512
+struct Ops8 {
+  detail::LaneNumber8 sum, diff, prod, quot, neg, mx, xm;
+};
+/// The eight-lane number type's operators, compiled as the eight-pair kernel compiles them.
+WETDEM_AVX512 Ops8 ops8(const detail::LaneNumber8& a, const detail::LaneNumber8& b) {
+  return {a + b, a - b, 2.0 * a * b, a / b, -a, lane_max(a, b), lane_max(b, a)};
+}
+/// The same for the translation unit's own target (a law's template may run there too).
+Ops8 ops8_baseline(const detail::LaneNumber8& a, const detail::LaneNumber8& b) {
+  return {a + b, a - b, 2.0 * a * b, a / b, -a, lane_max(a, b), lane_max(b, a)};
+}
+
+TEST_CASE("the eight-lane number type computes lane by lane what doubles compute", "[lanes]") {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double a[8] = {1.5, -2.0, -0.0, nan, 0.0, -0.0, 3.0, -1e300};
+  const double b[8] = {0.25, 3.0, 0.0, 1.0, -0.0, -0.0, nan, 1e-300};
+  detail::LaneNumber8 la, lb;
+  for (int l = 0; l < 8; ++l) {
+    la.v[l] = a[l];
+    lb.v[l] = b[l];
+  }
+  auto check = [&](const Ops8& o) {
+    for (int l = 0; l < 8; ++l) {
+      CHECK(same_value(o.mx.v[l], std::max(a[l], b[l])));
+      CHECK(same_value(o.xm.v[l], std::max(b[l], a[l])));
+      CHECK(same_value(o.sum.v[l], a[l] + b[l]));
+      CHECK(same_value(o.diff.v[l], a[l] - b[l]));
+      CHECK(same_value(o.prod.v[l], 2.0 * a[l] * b[l]));
+      CHECK(same_value(o.quot.v[l], a[l] / b[l]));
+      CHECK(same_value(o.neg.v[l], -a[l]));
+    }
+  };
+  check(ops8_baseline(la, lb));
+  if (detail::cpu_has_avx512())
+    check(ops8(la, lb));
+}
+#endif
+
 TEST_CASE("lanes compute lane by lane what doubles compute", "[lanes]") {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double a[4] = {1.5, -2.0, -0.0, nan}, b[4] = {0.25, 3.0, 0.0, 1.0};
