@@ -355,8 +355,10 @@ inline wetdem::Particles<T> wedge_cloud() {
         const T rho = std::hypot(x, y), phi = std::atan2(y, x);
         if (rho < r_in + a / 2 || rho > r_out - a / 2 || phi > wedge.angle() - a / (2 * rho))
           continue;
-        const Vec3<T> at(x + 0.1 * a * (uniform01(rng) - 0.5), y + 0.1 * a * (uniform01(rng) - 0.5),
-                         z);
+        // One draw per statement (a constructor's arguments are evaluated in the compiler's
+        // order; this is GCC's).
+        const T dy = uniform01(rng), dx = uniform01(rng);
+        const Vec3<T> at(x + 0.1 * a * (dx - 0.5), y + 0.1 * a * (dy - 0.5), z);
         p.add(at, r_min * (1 + uniform01(rng)), density);
       }
   return p;

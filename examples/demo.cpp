@@ -74,9 +74,11 @@ void pour(int n) {
   const int per_side = int(width / pitch);
   for (int k = 0; int(p.size()) < n; ++k)
     for (int j = 0; j < per_side && int(p.size()) < n; ++j)
-      for (int i = 0; i < per_side && int(p.size()) < n; ++i)
-        p.add({(i + 0.5) * pitch + jitter(rng), (j + 0.5) * pitch + jitter(rng), (k + 1) * pitch},
-              radius(rng), 2000);
+      for (int i = 0; i < per_side && int(p.size()) < n; ++i) {
+        // One draw per statement: a call's arguments are evaluated in the compiler's order.
+        const double r = radius(rng), dx = jitter(rng), dy = jitter(rng);
+        p.add({(i + 0.5) * pitch + dx, (j + 0.5) * pitch + dy, (k + 1) * pitch}, r, 2000);
+      }
 
   const auto start = std::chrono::steady_clock::now();
   // Potential energy above the resting height of each particle on the floor.

@@ -27,9 +27,11 @@ int main() {
   const double pitch = 4.5 * r_min;
   for (int k = 0; k < 6; ++k)
     for (int j = 0; j < 4; ++j)
-      for (int i = 0; i < 4; ++i)
-        p.add({(i + 0.5) * pitch + jitter(rng), (j + 0.5) * pitch + jitter(rng), (k + 1.0) * pitch},
-              radius(rng), 2000);
+      for (int i = 0; i < 4; ++i) {
+        // One draw per statement: a call's arguments are evaluated in the compiler's order.
+        const double r = radius(rng), dx = jitter(rng), dy = jitter(rng);
+        p.add({(i + 0.5) * pitch + dx, (j + 0.5) * pitch + dy, (k + 1.0) * pitch}, r, 2000);
+      }
 
   const Box<> box({0, 0, 0}, {width, width, 0}, true, true);
   NeighborList<Model> neighbors(skin);

@@ -289,8 +289,12 @@ struct Cell {
           if (angle < 2 * pi<double> - 1e-9 &&
               (theta * rho < d / 2 || (angle - theta) * rho < d / 2 || theta > angle))
             continue;
-          p.add({x + jitter(rng), y + jitter(rng), z}, radius(rng), cfg.density, Motion::free,
-                {jitter(rng), jitter(rng), 0});
+          // Drawn one by one: the order in which a call's arguments are evaluated is the
+          // compiler's, and drawn inside the call the cell filled differently with GCC and Clang
+          // (this is the order GCC took, so GCC's runs are as before).
+          const double vx = jitter(rng), vy = jitter(rng), r = radius(rng);
+          const double dx = jitter(rng), dy = jitter(rng);
+          p.add({x + dx, y + dy, z}, r, cfg.density, Motion::free, {vx, vy, 0});
         }
       if (p.size() == before) // every layer has the same sites: none will ever fit
         refuse("--mean-radius %g: no sphere fits in the cell (the spheres are placed %g m apart, "
