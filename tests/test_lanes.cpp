@@ -428,6 +428,45 @@ TEST_CASE("the eight-lane number type computes lane by lane what doubles compute
 }
 #endif
 
+/// A normal law whose lane form is written for Lanes<double, N> alone: it takes the four-pair
+/// kernel, not the eight-pair one (whose number type it does not accept), and still compiles.
+struct LanesOnlyLaw {
+  using scalar = double;
+  using state_type = NoState;
+  double k = 1e4;
+  double normal_force(double overlap, double) const { return k * overlap; }
+  template <int N>
+  Lanes<double, N> normal_force(const Lanes<double, N>& overlap, const Lanes<double, N>&) const {
+    return k * overlap;
+  }
+  template <class Rec>
+  void touching(const Contact<double>& c, state_type&, ContactForce<double>& f, Rec&) const {
+    const double fn = normal_force(c.overlap, c.vn);
+    f.normal += fn;
+    f.repulsive += fn;
+  }
+};
+
+TEST_CASE("a law written for Lanes<double, N> alone takes the four-pair kernel", "[lanes]") {
+  using M = ContactModel<LanesOnlyLaw>;
+#if WETDEM_HAS_LANES
+  STATIC_REQUIRE(M::lanes_normal);
+#endif
+#if WETDEM_HAS_LANES512
+  STATIC_REQUIRE_FALSE(M::lanes8_normal);
+#endif
+  Particles<> p;
+  p.add({0, 0, 0}, 1e-3, 2000);
+  p.add({1.9e-3, 0, 0}, 1e-3, 2000); // overlap 0.1 mm along x
+  NeighborList<M> list(1e-4);
+  const Box<> box;
+  list.rebuild(p, box);
+  NoEvents events;
+  evaluate_pairs(M{}, p, list.pairs(), box, 1e-5, events);
+  CHECK(p.f[0][0] == Approx(-1e4 * 1e-4).epsilon(1e-12)); // pushed apart by k delta
+  CHECK(p.f[1][0] == Approx(1e4 * 1e-4).epsilon(1e-12));
+}
+
 TEST_CASE("lanes compute lane by lane what doubles compute", "[lanes]") {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double a[4] = {1.5, -2.0, -0.0, nan}, b[4] = {0.25, 3.0, 0.0, 1.0};

@@ -141,11 +141,13 @@ struct has_lane_bonded8<L, std::void_t<decltype(Mask8(
                                L::bonded_lanes8(std::declval<const typename L::lane_state8&>())))>>
     : std::true_type {};
 template <class L, class = void> struct has_lane_normal8 : std::false_type {};
+// Probed with the type normal_force8 passes (a law written for Lanes<double, N> only takes the
+// four-pair kernel).
 template <class L>
-struct has_lane_normal8<L, std::void_t<decltype(std::declval<const L&>().normal_force(
-                               std::declval<const Lanes<typename L::scalar, 8>&>(),
-                               std::declval<const Lanes<typename L::scalar, 8>&>()))>>
-    : std::true_type {};
+struct has_lane_normal8<
+    L, std::void_t<decltype(LaneNumber8(std::declval<const L&>().normal_force(
+           std::declval<const LaneNumber8&>(), std::declval<const LaneNumber8&>())))>>
+    : std::is_same<typename L::scalar, double> {};
 #else
 template <class L> struct has_lanes8 : std::false_type {};
 template <class L> struct has_lane_bonded8 : std::false_type {};

@@ -82,7 +82,8 @@ public:
   const Params& params() const { return p_; }
 
   /// f_n = k delta + gamma_n d(delta)/dt (Sec. II B 2), clamped at zero unless attraction is
-  /// allowed; V is T for one contact or Lanes<T, 4> for four (the pair kernel's lanes).
+  /// allowed; V is T for one contact, Lanes<T, 4> for four (the pair kernel's lanes) or
+  /// detail::LaneNumber8 for eight.
   template <class V> WETDEM_INLINE V normal_force(const V& overlap, const V& rate) const {
     V fn = p_.stiffness * overlap + p_.damping * rate;
     if (!p_.allow_attraction)

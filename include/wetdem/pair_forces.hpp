@@ -16,6 +16,8 @@
 #include "neighbor_list.hpp"
 #include "particles.hpp"
 
+WETDEM_NO_CONTRACTION_BEGIN
+
 namespace wetdem {
 
 /// Geometry and kinematics of the pair (i, image of j). The contact point sits in the middle of
@@ -774,3 +776,5 @@ template <class Model, class T, class Domain, class Sink, class First, class Bes
 }
 
 } // namespace wetdem
+
+WETDEM_NO_CONTRACTION_END

@@ -29,6 +29,8 @@
 #include "../wedge.hpp"
 #include "simd.hpp"
 
+WETDEM_NO_CONTRACTION_BEGIN
+
 namespace wetdem::detail {
 
 template <class Model, class = void> struct model_has_lanes : std::false_type {};
@@ -510,3 +512,5 @@ WETDEM_AVX void lane_pairs_tangential(const Model model, const Particles<double>
 #endif
 
 } // namespace wetdem::detail
+
+WETDEM_NO_CONTRACTION_END

@@ -5,8 +5,8 @@
 /// four-pair and one-pair paths. Eight lanes per instruction halve the arithmetic per pair and
 /// let each block's chain of square roots and divisions serve eight contacts instead of four.
 ///
-/// Compiled for AVX-512F through a function attribute (GCC only, see detail/simd.hpp) and taken
-/// only when the processor reports it and detail::wide_lanes_enabled() is set; a list's last
+/// Compiled for AVX-512F through a function attribute (GCC and Clang 11 on, detail/simd.hpp) and
+/// taken only when the processor reports it and detail::wide_lanes_enabled() is set; a list's last
 /// pairs (fewer than eight) take the four-pair kernel.
 
 #include "pair_lanes.hpp"

@@ -26,12 +26,14 @@
 // Clang (which contracts within an expression by default) takes a pragma instead, and the headers
 // that hold such functions put their code between WETDEM_NO_CONTRACTION_BEGIN and _END, which
 // restore the includer's setting after them.
-#if WETDEM_HAS_LANES && !defined(WETDEM_NO_LANES512)
+// (Clang before 11 has no float_control to restore the includer's setting: the four-pair kernel.)
+#if WETDEM_HAS_LANES && !defined(WETDEM_NO_LANES512) &&                                            \
+    (!defined(__clang__) || __clang_major__ >= 11)
 #define WETDEM_HAS_LANES512 1
 #if defined(__clang__)
 #define WETDEM_AVX512 __attribute__((target("avx512f")))
-// A lambda inside such a function: Clang compiles it for the translation unit's target unless
-// told (GCC gives it the function's).
+// A lambda inside such a function that takes or makes vectors or calls intrinsics: Clang
+// compiles it for the translation unit's target unless told (GCC gives it the function's).
 #define WETDEM_AVX512_LAMBDA __attribute__((target("avx512f")))
 #define WETDEM_NO_CONTRACTION_BEGIN _Pragma("float_control(push)") _Pragma("clang fp contract(off)")
 #define WETDEM_NO_CONTRACTION_END _Pragma("float_control(pop)")
@@ -94,8 +96,9 @@ inline bool cpu_has_avx512() {
   return yes;
 }
 
-/// Eight doubles, one per lane, with + - * / and comparisons as GCC's vector operators (the
-/// same type as __m512d without its aliasing attribute, so that it may be a template argument).
+/// Eight doubles, one per lane, with + - * / and comparisons as the compilers' vector operators
+/// (the same type as __m512d without its aliasing attribute, so that it may be a template
+/// argument).
 typedef double Lane8 __attribute__((vector_size(64)));
 /// A mask of eight lanes, bit l for lane l (an AVX-512 mask register).
 using Mask8 = __mmask8;
