@@ -246,16 +246,20 @@ struct LaneNumber8 {
       e = a;
   }
 };
-typedef double Vector8 __attribute__((vector_size(64), aligned(8)));
+/// f(x, y) on the lanes of a and b as vectors, x holding the result (vectors by reference only).
+template <class F>
+WETDEM_INLINE LaneNumber8 lanewise(const LaneNumber8& a, const LaneNumber8& b, const F& f) {
+  Lane8 x, y;
+  __builtin_memcpy(&x, a.v, sizeof x);
+  __builtin_memcpy(&y, b.v, sizeof y);
+  f(x, y);
+  LaneNumber8 r;
+  __builtin_memcpy(r.v, &x, sizeof x);
+  return r;
+}
 #define WETDEM_LANE_NUMBER8_OP(op)                                                                 \
   WETDEM_INLINE LaneNumber8 operator op(const LaneNumber8& a, const LaneNumber8& b) {              \
-    Vector8 x, y;                                                                                  \
-    __builtin_memcpy(&x, a.v, sizeof x);                                                           \
-    __builtin_memcpy(&y, b.v, sizeof y);                                                           \
-    x = x op y;                                                                                    \
-    LaneNumber8 r;                                                                                 \
-    __builtin_memcpy(r.v, &x, sizeof x);                                                           \
-    return r;                                                                                      \
+    return lanewise(a, b, [](Lane8& x, const Lane8& y) { x = x op y; });                           \
   }                                                                                                \
   WETDEM_INLINE LaneNumber8 operator op(double a, const LaneNumber8& b) {                          \
     return LaneNumber8(a) op b;                                                                    \
@@ -269,22 +273,11 @@ WETDEM_LANE_NUMBER8_OP(*)
 WETDEM_LANE_NUMBER8_OP(/)
 #undef WETDEM_LANE_NUMBER8_OP
 WETDEM_INLINE LaneNumber8 operator-(const LaneNumber8& a) {
-  Vector8 x;
-  __builtin_memcpy(&x, a.v, sizeof x);
-  x = -x;
-  LaneNumber8 r;
-  __builtin_memcpy(r.v, &x, sizeof x);
-  return r;
+  return lanewise(a, a, [](Lane8& x, const Lane8&) { x = -x; });
 }
 /// (a < b) ? b : a lane by lane, as lane_max.
 WETDEM_INLINE LaneNumber8 lane_max(const LaneNumber8& a, const LaneNumber8& b) {
-  Vector8 x, y;
-  __builtin_memcpy(&x, a.v, sizeof x);
-  __builtin_memcpy(&y, b.v, sizeof y);
-  x = x < y ? y : x;
-  LaneNumber8 r;
-  __builtin_memcpy(r.v, &x, sizeof x);
-  return r;
+  return lanewise(a, b, [](Lane8& x, const Lane8& y) { x = x < y ? y : x; });
 }
 /// A law's (or model's) normal_force on eight lanes, through its template form.
 template <class Law>
